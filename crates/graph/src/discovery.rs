@@ -1,0 +1,119 @@
+//! How participants find each other, read from the environment variables ROS 2 Jazzy users set:
+//! `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_STATIC_PEERS`. ros2-client reads
+//! none of them, so the participant is built here and handed to it.
+//!
+//! This project's default range is LOCALHOST (rclcpp's is SUBNET): nothing it runs sends a
+//! packet off the machine unless a user asks for SUBNET.
+
+use std::net::{IpAddr, Ipv4Addr};
+
+use anyhow::{bail, Context as _, Result};
+use rustdds::{DomainParticipant, DomainParticipantBuilder};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// Peers on this host only: multicast and locators on the loopback interface.
+    Localhost,
+    /// Peers on every attached network, by multicast.
+    Subnet,
+    /// No automatic discovery: only ROS_STATIC_PEERS.
+    Off,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Discovery {
+    pub domain_id: u16,
+    pub range: DiscoveryRange,
+    pub static_peers: Vec<String>,
+    /// Kernel receive buffer per UDP socket; large images arrive in bursts of fragments.
+    pub receive_buffer: usize,
+}
+
+/// The largest domain id whose ports stay below 65535 (REP 2005 / rmw's limit).
+pub const MAX_DOMAIN_ID: u16 = 232;
+
+impl Discovery {
+    pub fn from_env() -> Result<Self> {
+        Self::from_vars(|name| std::env::var(name).ok())
+    }
+
+    /// Parses the settings from a variable lookup, so tests need not touch the process env.
+    pub fn from_vars(var: impl Fn(&str) -> Option<String>) -> Result<Self> {
+        let domain_id = match var("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
+            None => 0,
+            Some(v) => {
+                let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v:?} is not a number"))?;
+                if id > MAX_DOMAIN_ID {
+                    bail!("ROS_DOMAIN_ID={id} is out of range 0..={MAX_DOMAIN_ID}");
+                }
+                id
+            }
+        };
+        let range = match var("ROS_AUTOMATIC_DISCOVERY_RANGE").unwrap_or_default().trim().to_ascii_uppercase().as_str() {
+            "" | "LOCALHOST" | "SYSTEM_DEFAULT" => DiscoveryRange::Localhost,
+            "SUBNET" => DiscoveryRange::Subnet,
+            "OFF" => DiscoveryRange::Off,
+            other => bail!("ROS_AUTOMATIC_DISCOVERY_RANGE={other:?}: expected LOCALHOST, SUBNET, OFF or SYSTEM_DEFAULT"),
+        };
+        let static_peers: Vec<String> = var("ROS_STATIC_PEERS")
+            .unwrap_or_default()
+            .split(';')
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+            .map(str::to_owned)
+            .collect();
+        Ok(Discovery { domain_id, range, static_peers, receive_buffer: 16 << 20 })
+    }
+
+    /// A DDS participant configured as these settings say.
+    pub fn participant(&self) -> Result<DomainParticipant> {
+        if !self.static_peers.is_empty() {
+            // RustDDS sends SPDP announcements only to multicast and to this host's
+            // well-known ports; it has no API to add unicast peers. Refuse rather than
+            // silently ignore a setting the user relies on.
+            bail!(
+                "ROS_STATIC_PEERS={:?} is set, but the RustDDS transport cannot announce to static \
+                 peers yet; unset it, or use ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET",
+                self.static_peers.join(";")
+            );
+        }
+        let builder = DomainParticipantBuilder::new(self.domain_id).socket_receive_buffer_size(self.receive_buffer);
+        let loopback = [IpAddr::V4(Ipv4Addr::LOCALHOST)];
+        let builder = match self.range {
+            DiscoveryRange::Localhost => builder.with_only_networks(loopback),
+            DiscoveryRange::Subnet => builder,
+            DiscoveryRange::Off => builder.with_only_networks(loopback).same_host_loopback(false),
+        };
+        builder.build().with_context(|| format!("cannot create a DDS participant in domain {}", self.domain_id))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(vars: &[(&str, &str)]) -> Result<Discovery> {
+        Discovery::from_vars(|n| vars.iter().find(|(k, _)| *k == n).map(|(_, v)| v.to_string()))
+    }
+
+    #[test]
+    fn defaults_to_domain_zero_on_localhost() {
+        let d = parse(&[]).unwrap();
+        assert_eq!((d.domain_id, d.range), (0, DiscoveryRange::Localhost));
+    }
+
+    #[test]
+    fn reads_domain_range_and_peers() {
+        let d = parse(&[("ROS_DOMAIN_ID", "42"), ("ROS_AUTOMATIC_DISCOVERY_RANGE", "subnet"), ("ROS_STATIC_PEERS", "10.0.0.2; host-b")]).unwrap();
+        assert_eq!(d.domain_id, 42);
+        assert_eq!(d.range, DiscoveryRange::Subnet);
+        assert_eq!(d.static_peers, ["10.0.0.2", "host-b"]);
+    }
+
+    #[test]
+    fn rejects_bad_values_by_name() {
+        assert!(parse(&[("ROS_DOMAIN_ID", "233")]).unwrap_err().to_string().contains("ROS_DOMAIN_ID=233"));
+        assert!(parse(&[("ROS_DOMAIN_ID", "x")]).unwrap_err().to_string().contains("ROS_DOMAIN_ID"));
+        assert!(parse(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LAN")]).unwrap_err().to_string().contains("LAN"));
+    }
+}

@@ -1,0 +1,23 @@
+//! The action2video node runtime over ros2-client: discovery as ROS 2 Jazzy users configure it,
+//! nodes with checked parameters and remappings, QoS presets, logging, clean shutdown, and the
+//! launcher that runs a graph of nodes from a ROS 2 YAML launch file.
+
+pub mod args;
+pub mod discovery;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod shutdown;
+
+pub use args::{LogLevel, NodeArgs};
+pub use discovery::{Discovery, DiscoveryRange};
+pub use node::Node;
+pub use params::{ParamSpec, ParameterValue, Params};
+pub use ros2_client::{Context, Publisher, QosProfile, Subscription};
+pub use shutdown::Shutdown;
+
+/// A ROS 2 context whose participant follows the ROS_* discovery environment variables.
+pub fn context_from_env() -> anyhow::Result<Context> {
+    let participant = Discovery::from_env()?.participant()?;
+    Context::from_domain_participant(participant).map_err(|e| anyhow::anyhow!("cannot create the ROS 2 context: {e:?}"))
+}

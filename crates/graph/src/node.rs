@@ -1,0 +1,145 @@
+//! A named node on the shared context, with its checked parameters, its remappings, typed
+//! publish/subscribe helpers and logging to stderr and /rosout.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use a2v_msgs::builtin_interfaces::Time;
+use a2v_msgs::Message;
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    log::LogLevel as RosLevel, rosout::RosoutRaw, Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher,
+    QosProfile, Subscription,
+};
+
+use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
+use crate::params::{from_params_file, ParamSpec, Params};
+use crate::shutdown::Shutdown;
+
+static LOG_LEVEL: AtomicU8 = AtomicU8::new(LogLevel::Info as u8);
+
+/// Sets the level below which node logs are dropped, for the whole process.
+pub fn set_log_level(level: LogLevel) {
+    LOG_LEVEL.store(level as u8, Ordering::Relaxed);
+}
+
+pub struct Node {
+    inner: ros2_client::Node,
+    fqn: String,
+    base_name: String,
+    namespace: String,
+    remaps: Vec<(String, String)>,
+    params: Params,
+    shutdown: Shutdown,
+}
+
+impl Node {
+    /// Creates a node: resolves its name, namespace and parameters (defaults, then params files,
+    /// then single parameters), declares them for `ros2 param`, and starts its spinner.
+    pub fn new(context: &Context, default_name: &str, specs: &[ParamSpec], args: &NodeArgs, shutdown: Shutdown) -> Result<Self> {
+        let base_name = args.name.clone().unwrap_or_else(|| default_name.to_owned());
+        let namespace = absolute_namespace(&args.namespace);
+        let fqn = resolve_name(&base_name, &namespace, &base_name);
+        let mut overrides = Vec::new();
+        for file in &args.params_files {
+            overrides.extend(from_params_file(file, &fqn)?);
+        }
+        overrides.extend(args.params.iter().cloned());
+        let params = Params::resolve(&fqn, specs, &overrides)?;
+        if let Some(level) = args.log_level {
+            set_log_level(level);
+        }
+
+        let options = params
+            .iter()
+            .fold(NodeOptions::new().enable_rosout(true), |o, (name, value)| o.declare_parameter(name, value.clone()));
+        let node_name = NodeName::new(&namespace, &base_name).map_err(|e| anyhow::anyhow!("invalid node name {fqn}: {e:?}"))?;
+        let mut inner = context.new_node(node_name, options).map_err(|e| anyhow::anyhow!("cannot create node {fqn}: {e:?}"))?;
+        let spinner = inner.spinner().map_err(|e| anyhow::anyhow!("cannot start the spinner of {fqn}: {e:?}"))?;
+        tokio::spawn(async move {
+            if let Err(e) = spinner.spin().await {
+                eprintln!("spinner stopped: {e:?}");
+            }
+        });
+        let resolve = |n: &str| resolve_name(n, &namespace, &base_name);
+        let remaps = args.remaps.iter().map(|(from, to)| (resolve(from), resolve(to))).collect();
+        Ok(Node { inner, fqn, base_name, namespace, remaps, params, shutdown })
+    }
+
+    pub fn fully_qualified_name(&self) -> &str {
+        &self.fqn
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    pub fn shutdown(&self) -> &Shutdown {
+        &self.shutdown
+    }
+
+    pub fn ros(&mut self) -> &mut ros2_client::Node {
+        &mut self.inner
+    }
+
+    /// The absolute topic name `name` resolves to, remappings applied.
+    pub fn resolve(&self, name: &str) -> String {
+        let resolved = resolve_name(name, &self.namespace, &self.base_name);
+        self.remaps.iter().find(|(from, _)| *from == resolved).map(|(_, to)| to.clone()).unwrap_or(resolved)
+    }
+
+    pub fn topic(&mut self, name: &str, type_name: &str, qos: &QosProfile) -> Result<rustdds::Topic> {
+        let resolved = self.resolve(name);
+        let (package, ty) = type_name.split_once("/msg/").with_context(|| format!("type {type_name} is not pkg/msg/Type"))?;
+        let ros_name = Name::parse(&resolved).map_err(|e| anyhow::anyhow!("invalid topic name {resolved}: {e:?}"))?;
+        self.inner
+            .create_topic(&ros_name, MessageTypeName::new(package, ty), qos)
+            .map_err(|e| anyhow::anyhow!("cannot create topic {resolved}: {e:?}"))
+    }
+
+    pub fn publisher<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>> {
+        let topic = self.topic(name, M::TYPE_NAME, &qos)?;
+        self.inner.create_publisher(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))
+    }
+
+    pub fn subscription<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>> {
+        let topic = self.topic(name, M::TYPE_NAME, &qos)?;
+        self.inner.create_subscription(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))
+    }
+
+    pub fn now(&self) -> Time {
+        let t = self.inner.time_now();
+        Time::from_nanos(t.to_nanos())
+    }
+
+    pub fn debug(&self, msg: impl AsRef<str>) {
+        self.log(LogLevel::Debug, msg.as_ref());
+    }
+    pub fn info(&self, msg: impl AsRef<str>) {
+        self.log(LogLevel::Info, msg.as_ref());
+    }
+    pub fn warn(&self, msg: impl AsRef<str>) {
+        self.log(LogLevel::Warn, msg.as_ref());
+    }
+    pub fn error(&self, msg: impl AsRef<str>) {
+        self.log(LogLevel::Error, msg.as_ref());
+    }
+
+    /// Logs as rclcpp does: `[LEVEL] [stamp] [name]: msg` on stderr, and the same on /rosout.
+    pub fn log(&self, level: LogLevel, msg: &str) {
+        if (level as u8) < LOG_LEVEL.load(Ordering::Relaxed) {
+            return;
+        }
+        let now = self.now();
+        let label = format!("{level:?}").to_uppercase();
+        eprintln!("[{label}] [{}.{:09}] [{}]: {msg}", now.sec, now.nanosec, self.fqn.trim_start_matches('/').replace('/', "."));
+        let ros_level = match level {
+            LogLevel::Debug => RosLevel::Debug,
+            LogLevel::Info => RosLevel::Info,
+            LogLevel::Warn => RosLevel::Warn,
+            LogLevel::Error => RosLevel::Error,
+            LogLevel::Fatal => RosLevel::Fatal,
+        };
+        let stamp = ros2_client::builtin_interfaces::Time::now();
+        self.inner.rosout_raw(stamp, ros_level, &self.base_name, msg, file!(), "", line!());
+    }
+}

@@ -1,0 +1,3 @@
+# Definition of a triangle's vertices.
+
+uint32[3] vertex_indices

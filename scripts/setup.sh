@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# One-time set-up of everything the build and the tests need, cached outside the clone:
+#   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
+#   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned).
+# Safe to run again: finished steps are skipped. Prints the env file to source.
+set -euo pipefail
+
+CACHE="${A2V_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/action2video}"
+mkdir -p "$CACHE/wheels"
+say() { printf '[setup] %s\n' "$*" >&2; }
+
+# name==version  sha256 of the wheel pip fetches for this platform
+WHEELS=(
+  "torch==2.13.0 60fcdcb2f3876e21146cb4524ef06397d727ca9ad5f020818547e25075fe3cb7"
+  "nvidia-cuda-runtime==13.0.96 7f82250d7782aa23b6cfe765ecc7db554bd3c2870c43f3d1821f1d18aebf0548"
+  "nvidia-cuda-cupti==13.0.85 4eb01c08e859bf924d222250d2e8f8b8ff6d3db4721288cf35d14252a4d933c8"
+)
+
+fetch_wheel() { # spec sha -> path of the verified wheel
+  local spec=$1 sha=$2 name=${1%%==*} ver=${1##*==} found
+  found=$(find "$CACHE/wheels" -name "$(echo "$name" | tr - _)-$ver-*.whl" | head -n1)
+  if [ -z "$found" ] || ! echo "$sha  $found" | sha256sum -c --quiet - 2>/dev/null; then
+    rm -f "$found"
+    say "downloading $spec"
+    python3 -m pip download --quiet --no-deps --only-binary=:all: -d "$CACHE/wheels" "$spec" >&2
+    found=$(find "$CACHE/wheels" -name "$(echo "$name" | tr - _)-$ver-*.whl" | head -n1)
+    echo "$sha  $found" | sha256sum -c --quiet - || { say "checksum mismatch for $found"; exit 1; }
+  fi
+  echo "$found"
+}
+
+LIBTORCH="$CACHE/libtorch-2.13.0"
+if [ ! -f "$LIBTORCH/.complete" ]; then
+  rm -rf "$LIBTORCH" "$LIBTORCH.tmp"; mkdir -p "$LIBTORCH.tmp/lib"
+  for entry in "${WHEELS[@]}"; do
+    set -- $entry; whl=$(fetch_wheel "$1" "$2")
+    case "$1" in
+      torch==*)
+        say "unpacking libtorch (CPU libraries and headers)"
+        # libtorch_cuda* are left out on purpose: torch-sys then links the CPU library only.
+        python3 - "$whl" "$LIBTORCH.tmp" <<'PY'
+import sys, zipfile, os, shutil
+whl, out = sys.argv[1:]
+keep_libs = {"libtorch_cpu.so", "libtorch.so", "libc10.so", "libgomp.so.1", "libtorch_global_deps.so", "libshm.so"}
+with zipfile.ZipFile(whl) as z:
+    for info in z.infolist():
+        n = info.filename
+        if n.startswith("torch/include/") and not n.endswith("/"):
+            dest = os.path.join(out, n[len("torch/"):])
+        elif n.startswith("torch/lib/") and os.path.basename(n) in keep_libs:
+            dest = os.path.join(out, "lib", os.path.basename(n))
+        else:
+            continue
+        os.makedirs(os.path.dirname(dest), exist_ok=True)
+        with z.open(info) as src, open(dest, "wb") as dst:
+            shutil.copyfileobj(src, dst)
+PY
+        echo "2.13.0" > "$LIBTORCH.tmp/build-version" ;;
+      *)
+        python3 -c 'import sys, zipfile, os
+z = zipfile.ZipFile(sys.argv[1])
+for n in z.namelist():
+    if os.path.basename(n) in ("libcudart.so.13", "libcupti.so.13"):
+        open(os.path.join(sys.argv[2], "lib", os.path.basename(n)), "wb").write(z.read(n))' "$whl" "$LIBTORCH.tmp" ;;
+    esac
+  done
+  touch "$LIBTORCH.tmp/.complete"; mv "$LIBTORCH.tmp" "$LIBTORCH"
+  say "libtorch ready in $LIBTORCH"
+fi
+
+VENV="$CACHE/venv"
+PY_PINS=(cyclonedds==11.0.1 rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 numpy==2.2.6)
+PIN_STAMP="$VENV/.pins-$(echo "${PY_PINS[*]}" | sha256sum | cut -c1-12)"
+if [ ! -f "$PIN_STAMP" ]; then
+  say "creating the interop venv (${PY_PINS[*]})"
+  rm -rf "$VENV"; python3 -m venv "$VENV"
+  "$VENV/bin/pip" install --quiet --disable-pip-version-check "${PY_PINS[@]}" >&2
+  touch "$PIN_STAMP"
+fi
+
+ENV_FILE="$CACHE/env.sh"
+cat > "$ENV_FILE" <<ENV
+export LIBTORCH="$LIBTORCH"
+export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
+export A2V_PYTHON="$VENV/bin/python"
+# Everything this project runs discovers peers on this machine only, unless a user asks otherwise.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+ENV
+echo "$ENV_FILE"
