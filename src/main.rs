@@ -1,4 +1,226 @@
+//! `a2v`: the action2video command line. Every node of the graph runs from here, alone
+//! (`a2v run NODE`) or together (`a2v launch FILE`), and the bag tools work on rosbag2 MCAP bags.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use a2v_graph::{launch, Node, NodeArgs, NodeKind, Shutdown};
+use a2v_recorder::{info, node as recorder, play, record, reindex, BagOptions, ChunkCompression};
+use anyhow::{Context as _, Result};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "a2v", version, about = "action2video as a ROS 2 node graph")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one node: `a2v run recorder --ros-args -p output:=my_bag`.
+    Run {
+        node: String,
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Run the nodes of a ROS 2 YAML launch file, with `name:=value` launch arguments.
+    Launch {
+        file: PathBuf,
+        /// Launch arguments, `name:=value`.
+        args: Vec<String>,
+        /// Run each node as its own process instead of all in this one.
+        #[arg(long)]
+        processes: bool,
+    },
+    /// List the nodes this binary can run, with their parameters.
+    Nodes,
+    /// rosbag2 MCAP bags.
+    Bag {
+        #[command(subcommand)]
+        command: BagCommand,
+    },
+    /// Show what this build links and how it discovers peers.
+    Doctor,
+}
+
+#[derive(Subcommand)]
+enum BagCommand {
+    /// Record topics discovered over DDS into a new bag folder.
+    Record {
+        /// Topics to record.
+        topics: Vec<String>,
+        /// Record every topic.
+        #[arg(short, long)]
+        all: bool,
+        /// Bag folder to create (default: rosbag2_<unix time>).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[arg(long, default_value = "zstd")]
+        compression: ChunkCompression,
+        /// Split into a new file after this many bytes.
+        #[arg(long)]
+        max_bag_size: Option<u64>,
+        /// Split into a new file after this many seconds.
+        #[arg(long)]
+        max_bag_duration: Option<f64>,
+        /// Stop after this many messages.
+        #[arg(long)]
+        max_messages: Option<u64>,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Print what a bag holds.
+    Info { bag: PathBuf },
+    /// Republish a bag with its original timing and QoS.
+    Play {
+        bag: PathBuf,
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        #[arg(long = "loop")]
+        looped: bool,
+        #[arg(long, num_args = 1..)]
+        topics: Vec<String>,
+        /// Seconds to wait for subscribers to match before playing.
+        #[arg(long, default_value_t = 0.5)]
+        delay: f64,
+    },
+    /// Rebuild metadata.yaml and the summaries of files cut off mid-recording.
+    Reindex { bag: PathBuf },
+}
+
+fn kinds() -> Vec<NodeKind> {
+    vec![
+        NodeKind { exec: "recorder", description: "records topics to a rosbag2 MCAP bag", params: recorder::recorder_params, run: |n| Box::pin(recorder::run_recorder(n)) },
+        NodeKind { exec: "player", description: "plays a rosbag2 MCAP bag", params: recorder::player_params, run: |n| Box::pin(recorder::run_player(n)) },
+    ]
+}
+
 fn main() {
-    let t = tch::Tensor::from_slice(&[1.0f32, 2.0]);
-    println!("{}", t.sum(tch::Kind::Float).double_value(&[]));
+    let cli = Cli::parse();
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().expect("tokio runtime");
+    if let Err(e) = runtime.block_on(run(cli)) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+    // Leave at once: DDS background threads need not be joined once everything is flushed.
+    runtime.shutdown_timeout(Duration::from_millis(200));
+}
+
+async fn run(cli: Cli) -> Result<()> {
+    let shutdown = Shutdown::new();
+    shutdown.on_signals()?;
+    let kinds = kinds();
+    match cli.command {
+        Command::Run { node, args } => {
+            let kind = launch::find_kind(&kinds, &node)?;
+            let (node_args, rest) = NodeArgs::parse(&args)?;
+            if !rest.is_empty() {
+                anyhow::bail!("unexpected arguments {rest:?}; node settings go after --ros-args");
+            }
+            let context = a2v_graph::context_from_env()?;
+            let node = Node::new(&context, kind.exec, &(kind.params)(), &node_args, shutdown)?;
+            (kind.run)(node).await
+        }
+        Command::Launch { file, args, processes } => {
+            let mut vars = BTreeMap::new();
+            for a in &args {
+                let (k, v) = a.split_once(":=").with_context(|| format!("launch argument {a:?} must be name:=value"))?;
+                vars.insert(k.to_owned(), v.to_owned());
+            }
+            let nodes = launch::load(&file, &vars)?;
+            for n in &nodes {
+                launch::find_kind(&kinds, &n.exec).with_context(|| format!("in {}", file.display()))?;
+            }
+            if processes {
+                let exe = std::env::current_exe()?;
+                launch::run_as_processes(&exe, &kinds, nodes, shutdown).await
+            } else {
+                let context = a2v_graph::context_from_env()?;
+                launch::run_in_process(&context, &kinds, nodes, shutdown).await
+            }
+        }
+        Command::Nodes => {
+            for k in &kinds {
+                println!("{} — {}", k.exec, k.description);
+                for p in (k.params)() {
+                    println!("    {:<18} {:<14} default {:<10} {}", p.name, a2v_graph::params::type_name(&p.default), show(&p.default), p.description);
+                }
+            }
+            Ok(())
+        }
+        Command::Bag { command } => bag(command, shutdown).await,
+        Command::Doctor => {
+            let d = a2v_graph::Discovery::from_env()?;
+            println!("ROS domain:        {}", d.domain_id);
+            println!("discovery range:   {:?}", d.range);
+            println!("static peers:      {}", if d.static_peers.is_empty() { "none".into() } else { d.static_peers.join(";") });
+            let t = tch::Tensor::from_slice(&[1.0f32, 2.0, 3.0]);
+            println!("libtorch:          linked, {} threads, cuda {}", tch::get_num_threads(), tch::Cuda::is_available());
+            println!("libtorch check:    sum([1,2,3]) = {}", t.sum(tch::Kind::Float).double_value(&[]));
+            Ok(())
+        }
+    }
+}
+
+fn show(v: &a2v_graph::ParameterValue) -> String {
+    match v {
+        a2v_graph::ParameterValue::String(s) => format!("{s:?}"),
+        a2v_graph::ParameterValue::StringArray(a) => format!("{a:?}"),
+        a2v_graph::ParameterValue::Double(d) => format!("{d:?}"),
+        a2v_graph::ParameterValue::Integer(i) => i.to_string(),
+        a2v_graph::ParameterValue::Boolean(b) => b.to_string(),
+        other => format!("{other:?}"),
+    }
+}
+
+async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
+    let log = |m: String| eprintln!("[INFO] [bag]: {m}");
+    match command {
+        BagCommand::Record { topics, all, output, compression, max_bag_size, max_bag_duration, max_messages, duration } => {
+            if topics.is_empty() && !all {
+                anyhow::bail!("name the topics to record, or pass --all");
+            }
+            let output = output.unwrap_or_else(|| PathBuf::from(format!("rosbag2_{}", std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs())));
+            if let Some(seconds) = duration {
+                let stop = shutdown.clone();
+                tokio::spawn(async move {
+                    tokio::time::sleep(Duration::from_secs_f64(seconds)).await;
+                    stop.trigger();
+                });
+            }
+            let options = record::RecordOptions {
+                output: output.clone(),
+                topics,
+                all,
+                bag: BagOptions { compression, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
+                max_messages,
+            };
+            let context = a2v_graph::context_from_env()?;
+            let meta = record::record(&context, options, shutdown, log).await?;
+            log(format!("wrote {} messages to {}", meta.message_count, output.display()));
+            Ok(())
+        }
+        BagCommand::Info { bag } => {
+            print!("{}", info::info(&bag)?);
+            Ok(())
+        }
+        BagCommand::Play { bag, rate, looped, topics, delay } => {
+            let context = a2v_graph::context_from_env()?;
+            let options = play::PlayOptions { bag, rate, looped, topics, delay: Duration::from_secs_f64(delay.max(0.0)) };
+            let sent = play::play(&context, options, shutdown, log).await?;
+            log(format!("played {sent} messages"));
+            Ok(())
+        }
+        BagCommand::Reindex { bag } => {
+            let report = reindex::reindex(&bag, &BagOptions::default())?;
+            for (file, why) in &report.repaired {
+                println!("repaired {file}{}", why.as_ref().map(|w| format!(" (its tail was unreadable: {w})")).unwrap_or_default());
+            }
+            println!("{} messages on {} topics; metadata.yaml rebuilt", report.metadata.message_count, report.metadata.topics_with_message_count.len());
+            Ok(())
+        }
+    }
 }

@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod discovery;
+pub mod launch;
 pub mod node;
 pub mod params;
 pub mod qos;
@@ -11,6 +12,7 @@ pub mod shutdown;
 
 pub use args::{LogLevel, NodeArgs};
 pub use discovery::{Discovery, DiscoveryRange};
+pub use launch::NodeKind;
 pub use node::Node;
 pub use params::{ParamSpec, ParameterValue, Params};
 pub use ros2_client::{Context, Publisher, QosProfile, Subscription};
@@ -18,6 +20,10 @@ pub use shutdown::Shutdown;
 
 /// A ROS 2 context whose participant follows the ROS_* discovery environment variables.
 pub fn context_from_env() -> anyhow::Result<Context> {
-    let participant = Discovery::from_env()?.participant()?;
-    Context::from_domain_participant(participant).map_err(|e| anyhow::anyhow!("cannot create the ROS 2 context: {e:?}"))
+    context(&Discovery::from_env()?)
+}
+
+/// A ROS 2 context on a participant configured by `discovery`.
+pub fn context(discovery: &Discovery) -> anyhow::Result<Context> {
+    Context::from_domain_participant(discovery.participant()?).map_err(|e| anyhow::anyhow!("cannot create the ROS 2 context: {e:?}"))
 }

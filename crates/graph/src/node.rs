@@ -24,6 +24,7 @@ pub fn set_log_level(level: LogLevel) {
 
 pub struct Node {
     inner: ros2_client::Node,
+    context: Context,
     fqn: String,
     base_name: String,
     namespace: String,
@@ -62,11 +63,15 @@ impl Node {
         });
         let resolve = |n: &str| resolve_name(n, &namespace, &base_name);
         let remaps = args.remaps.iter().map(|(from, to)| (resolve(from), resolve(to))).collect();
-        Ok(Node { inner, fqn, base_name, namespace, remaps, params, shutdown })
+        Ok(Node { inner, context: context.clone(), fqn, base_name, namespace, remaps, params, shutdown })
     }
 
     pub fn fully_qualified_name(&self) -> &str {
         &self.fqn
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.context
     }
 
     pub fn params(&self) -> &Params {

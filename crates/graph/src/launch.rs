@@ -1,0 +1,426 @@
+//! ROS 2 YAML launch files (the `launch:` list of `arg`, `node` and `include` entities) and the
+//! launcher that runs their nodes in this process or each as its own `a2v run` process.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{bail, Context as _, Result};
+use futures::future::BoxFuture;
+use serde::Deserialize;
+
+use crate::args::{absolute_namespace, NodeArgs};
+use crate::params::{from_yaml, ParamSpec};
+use crate::{Node, Shutdown};
+
+/// A kind of node the `a2v` binary can run: its executable name, declarations and main.
+#[derive(Clone, Copy)]
+pub struct NodeKind {
+    pub exec: &'static str,
+    pub description: &'static str,
+    pub params: fn() -> Vec<ParamSpec>,
+    pub run: fn(Node) -> BoxFuture<'static, Result<()>>,
+}
+
+/// One node as a launch file describes it, substitutions resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaunchNode {
+    pub exec: String,
+    pub name: Option<String>,
+    pub args: NodeArgs,
+    pub respawn: bool,
+    pub respawn_delay: Duration,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LaunchFile {
+    launch: Vec<EntityEntry>,
+}
+
+/// One entry of the `launch:` list: a map with exactly one of these keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EntityEntry {
+    arg: Option<ArgEntity>,
+    node: Option<NodeEntity>,
+    include: Option<IncludeEntity>,
+}
+
+enum Entity {
+    Arg(ArgEntity),
+    Node(NodeEntity),
+    Include(IncludeEntity),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArgEntity {
+    name: String,
+    default: Option<serde_yaml::Value>,
+    #[serde(default)]
+    description: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NodeEntity {
+    pkg: String,
+    exec: String,
+    name: Option<String>,
+    namespace: Option<String>,
+    #[serde(default)]
+    param: Vec<ParamEntity>,
+    #[serde(default)]
+    remap: Vec<RemapEntity>,
+    respawn: Option<serde_yaml::Value>,
+    respawn_delay: Option<f64>,
+    #[serde(default)]
+    output: Option<String>,
+    #[serde(default)]
+    args: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamEntity {
+    name: Option<String>,
+    value: Option<serde_yaml::Value>,
+    from: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RemapEntity {
+    from: String,
+    to: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IncludeEntity {
+    file: String,
+    #[serde(default)]
+    arg: Vec<IncludeArg>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IncludeArg {
+    name: String,
+    value: serde_yaml::Value,
+}
+
+/// Reads a launch file with `args` given on the command line (`name:=value`), following includes.
+pub fn load(path: &Path, args: &BTreeMap<String, String>) -> Result<Vec<LaunchNode>> {
+    let mut nodes = Vec::new();
+    load_into(path, args, &mut nodes, 0)?;
+    Ok(nodes)
+}
+
+fn load_into(path: &Path, given: &BTreeMap<String, String>, out: &mut Vec<LaunchNode>, depth: usize) -> Result<()> {
+    if depth > 16 {
+        bail!("{}: includes nest deeper than 16 levels (a cycle?)", path.display());
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read launch file {}", path.display()))?;
+    let file: LaunchFile = serde_yaml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let here = |key: &str| format!("{}, line {}: {key}", path.display(), line_of(&text, key));
+    let mut vars = given.clone();
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for (index, entry) in file.launch.into_iter().enumerate() {
+        let entity = match (entry.arg, entry.node, entry.include) {
+            (Some(a), None, None) => Entity::Arg(a),
+            (None, Some(n), None) => Entity::Node(n),
+            (None, None, Some(i)) => Entity::Include(i),
+            _ => bail!("{}: launch[{index}] must hold exactly one of arg, node, include", path.display()),
+        };
+        match entity {
+            Entity::Arg(a) => {
+                if !vars.contains_key(&a.name) {
+                    let Some(default) = a.default else {
+                        bail!("{}: argument '{}' has no default and was not given (pass {}:=VALUE){}", here(&format!("name: {}", a.name)), a.name, a.name, a.description.map(|d| format!("; it is {d}")).unwrap_or_default());
+                    };
+                    let default = substitute(&scalar(&default), &vars).with_context(|| here(&a.name))?;
+                    vars.insert(a.name, default);
+                }
+            }
+            Entity::Include(inc) => {
+                let file = substitute(&inc.file, &vars).with_context(|| here("include"))?;
+                let mut inner = BTreeMap::new();
+                for a in inc.arg {
+                    inner.insert(a.name, substitute(&scalar(&a.value), &vars).with_context(|| here("include"))?);
+                }
+                let target = dir.join(file);
+                load_into(&target, &inner, out, depth + 1).with_context(|| format!("included from {}", path.display()))?;
+            }
+            Entity::Node(n) => {
+                let sub = |s: &str| substitute(s, &vars).with_context(|| here(&format!("exec: {}", n.exec)));
+                if n.pkg != "a2v" && n.pkg != "action2video" {
+                    bail!("{}: package '{}' is not one this launcher runs (use pkg: a2v)", here(&format!("pkg: {}", n.pkg)), n.pkg);
+                }
+                let mut args = NodeArgs { namespace: absolute_namespace(&sub(n.namespace.as_deref().unwrap_or("/"))?), ..NodeArgs::default() };
+                args.name = n.name.as_deref().map(sub).transpose()?;
+                for p in n.param {
+                    match (p.name, p.value, p.from) {
+                        (Some(name), Some(value), None) => {
+                            let value = substitute_yaml(&value, &vars).with_context(|| here(&format!("name: {name}")))?;
+                            let value = from_yaml(&value).with_context(|| here(&format!("name: {name}")))?;
+                            args.params.push((name, value));
+                        }
+                        (None, None, Some(from)) => args.params_files.push(dir.join(sub(&from)?)),
+                        _ => bail!("{}: a param needs either name and value, or from", here("param")),
+                    }
+                }
+                for r in n.remap {
+                    args.remaps.push((sub(&r.from)?, sub(&r.to)?));
+                }
+                let respawn = match n.respawn.map(|v| substitute(&scalar(&v), &vars)).transpose()?.as_deref() {
+                    None | Some("false") | Some("False") => false,
+                    Some("true") | Some("True") => true,
+                    Some(other) => bail!("{}: respawn must be true or false, got {other:?}", here("respawn")),
+                };
+                let _ = (n.output, n.args);
+                out.push(LaunchNode {
+                    exec: sub(&n.exec)?,
+                    name: args.name.clone(),
+                    args,
+                    respawn,
+                    respawn_delay: Duration::from_secs_f64(n.respawn_delay.unwrap_or(1.0).max(0.0)),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn scalar(v: &serde_yaml::Value) -> String {
+    match v {
+        serde_yaml::Value::String(s) => s.clone(),
+        other => serde_yaml::to_string(other).unwrap_or_default().trim().to_owned(),
+    }
+}
+
+fn substitute_yaml(v: &serde_yaml::Value, vars: &BTreeMap<String, String>) -> Result<serde_yaml::Value> {
+    Ok(match v {
+        // A whole-string substitution is re-read as YAML, so `$(var rate)` can be a number.
+        serde_yaml::Value::String(s) if s.contains("$(") => {
+            let text = substitute(s, vars)?;
+            serde_yaml::from_str(&text).unwrap_or(serde_yaml::Value::String(text))
+        }
+        serde_yaml::Value::Sequence(items) => serde_yaml::Value::Sequence(items.iter().map(|i| substitute_yaml(i, vars)).collect::<Result<_>>()?),
+        other => other.clone(),
+    })
+}
+
+/// Expands `$(var NAME)` and `$(env NAME [default])`.
+pub fn substitute(text: &str, vars: &BTreeMap<String, String>) -> Result<String> {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(start) = rest.find("$(") {
+        out.push_str(&rest[..start]);
+        let end = rest[start..].find(')').with_context(|| format!("unclosed substitution in {text:?}"))? + start;
+        let inner: Vec<&str> = rest[start + 2..end].split_whitespace().collect();
+        match inner.as_slice() {
+            ["var", name] => out.push_str(vars.get(*name).with_context(|| format!("$(var {name}) names no argument (known: {})", vars.keys().cloned().collect::<Vec<_>>().join(", ")))?),
+            ["env", name] => out.push_str(&std::env::var(name).with_context(|| format!("$(env {name}): the variable is not set"))?),
+            ["env", name, default] => out.push_str(&std::env::var(name).unwrap_or_else(|_| default.to_string())),
+            _ => bail!("unsupported substitution $({}) (supported: var, env)", inner.join(" ")),
+        }
+        rest = &rest[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).map(|i| i + 1).unwrap_or(0)
+}
+
+/// Runs launched nodes in this process, restarting those marked respawn, until all have ended
+/// or shutdown is requested.
+pub async fn run_in_process(context: &crate::Context, kinds: &[NodeKind], nodes: Vec<LaunchNode>, shutdown: Shutdown) -> Result<()> {
+    let mut tasks = Vec::new();
+    for launched in nodes {
+        let kind = *find_kind(kinds, &launched.exec)?;
+        let context = context.clone();
+        let shutdown = shutdown.clone();
+        tasks.push(tokio::spawn(async move {
+            loop {
+                let node = Node::new(&context, kind.exec, &(kind.params)(), &launched.args, shutdown.clone())?;
+                let name = node.fully_qualified_name().to_owned();
+                let result = (kind.run)(node).await;
+                if let Err(e) = &result {
+                    eprintln!("[ERROR] [launch]: node {name} failed: {e:#}");
+                }
+                if !launched.respawn || shutdown.is_triggered() {
+                    return result.with_context(|| format!("node {name}"));
+                }
+                eprintln!("[INFO] [launch]: respawning {name} in {:?}", launched.respawn_delay);
+                tokio::time::sleep(launched.respawn_delay).await;
+            }
+        }));
+    }
+    let mut first_error = None;
+    for task in tasks {
+        if let Err(e) = task.await.map_err(anyhow::Error::from).and_then(|r| r) {
+            first_error.get_or_insert(e);
+        }
+    }
+    first_error.map_or(Ok(()), Err)
+}
+
+/// Runs each launched node as its own `exe run EXEC --ros-args ...` process; on shutdown they get
+/// SIGINT and are waited for.
+pub async fn run_as_processes(exe: &Path, kinds: &[NodeKind], nodes: Vec<LaunchNode>, shutdown: Shutdown) -> Result<()> {
+    let mut children = Vec::new();
+    for launched in &nodes {
+        find_kind(kinds, &launched.exec)?;
+        children.push(spawn_process(exe, launched)?);
+    }
+    let mut failed = Vec::new();
+    loop {
+        let mut running = false;
+        for (child, launched) in children.iter_mut().zip(&nodes) {
+            let Some(c) = child else { continue };
+            match c.try_wait()? {
+                None => running = true,
+                Some(status) if launched.respawn && !shutdown.is_triggered() => {
+                    eprintln!("[INFO] [launch]: {} exited ({status}); respawning", launched.exec);
+                    tokio::time::sleep(launched.respawn_delay).await;
+                    *child = spawn_process(exe, launched)?;
+                    running = true;
+                }
+                Some(status) => {
+                    if !status.success() {
+                        failed.push(format!("{} ({status})", launched.exec));
+                    }
+                    *child = None;
+                }
+            }
+        }
+        if !running {
+            break;
+        }
+        tokio::select! {
+            _ = shutdown.requested() => {
+                for c in children.iter_mut().flatten() {
+                    // SIGINT lets each node flush and close, as `ros2 launch` does.
+                    let _ = std::process::Command::new("kill").args(["-INT", &c.id().to_string()]).status();
+                }
+                for c in children.iter_mut().flatten() {
+                    let _ = c.wait();
+                }
+                break;
+            }
+            _ = tokio::time::sleep(Duration::from_millis(100)) => {}
+        }
+    }
+    if failed.is_empty() { Ok(()) } else { bail!("nodes failed: {}", failed.join(", ")) }
+}
+
+fn spawn_process(exe: &Path, launched: &LaunchNode) -> Result<Option<std::process::Child>> {
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(["run", &launched.exec]).args(to_ros_args(&launched.args));
+    Ok(Some(cmd.spawn().with_context(|| format!("cannot start {} for node {}", exe.display(), launched.exec))?))
+}
+
+/// The `--ros-args` command line that reproduces these node arguments.
+pub fn to_ros_args(args: &NodeArgs) -> Vec<String> {
+    let mut out = vec!["--ros-args".to_owned()];
+    if let Some(name) = &args.name {
+        out.extend(["-r".into(), format!("__node:={name}")]);
+    }
+    out.extend(["-r".into(), format!("__ns:={}", args.namespace)]);
+    for f in &args.params_files {
+        out.extend(["--params-file".into(), f.display().to_string()]);
+    }
+    for (name, value) in &args.params {
+        out.extend(["-p".into(), format!("{name}:={}", value_to_arg(value))]);
+    }
+    for (from, to) in &args.remaps {
+        out.extend(["-r".into(), format!("{from}:={to}")]);
+    }
+    out
+}
+
+fn value_to_arg(v: &crate::ParameterValue) -> String {
+    use crate::ParameterValue as P;
+    let quote = |s: &str| serde_yaml::to_string(s).unwrap_or_default().trim().to_owned();
+    match v {
+        P::Boolean(b) => b.to_string(),
+        P::Integer(i) => i.to_string(),
+        P::Double(d) => format!("{d:?}"),
+        P::String(s) => quote(s),
+        P::StringArray(a) => format!("[{}]", a.iter().map(|s| quote(s)).collect::<Vec<_>>().join(", ")),
+        P::IntegerArray(a) => format!("{a:?}"),
+        P::DoubleArray(a) => format!("{a:?}"),
+        P::BooleanArray(a) => format!("{a:?}"),
+        P::ByteArray(a) => format!("{a:?}"),
+        P::NotSet => String::new(),
+    }
+}
+
+pub fn find_kind<'a>(kinds: &'a [NodeKind], exec: &str) -> Result<&'a NodeKind> {
+    kinds.iter().find(|k| k.exec == exec).with_context(|| {
+        format!("no node named '{exec}' (available: {})", kinds.iter().map(|k| k.exec).collect::<Vec<_>>().join(", "))
+    })
+}
+
+pub fn default_launch_dir() -> PathBuf {
+    PathBuf::from("launch_configs")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ParameterValue as P;
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        std::fs::create_dir_all(dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    fn tmp(tag: &str) -> PathBuf {
+        std::env::temp_dir().join(format!("a2v-launch-{tag}-{}", std::process::id()))
+    }
+
+    #[test]
+    fn reads_nodes_args_includes_and_substitutions() {
+        let dir = tmp("ok");
+        write(&dir, "inner.launch.yaml", "launch:\n- arg: {name: ns}\n- node:\n    pkg: a2v\n    exec: player\n    namespace: $(var ns)\n    param:\n    - {name: rate, value: 2}\n");
+        let main = write(
+            &dir,
+            "main.launch.yaml",
+            "launch:\n- arg: {name: out, default: bags/demo}\n- arg: {name: rate, default: '30.0'}\n- node:\n    pkg: a2v\n    exec: recorder\n    name: rec\n    respawn: 'true'\n    param:\n    - {name: output, value: $(var out)}\n    - {name: duration, value: $(var rate)}\n    - {name: topics, value: [/a, /b]}\n    remap:\n    - {from: x, to: /y}\n- include:\n    file: inner.launch.yaml\n    arg:\n    - {name: ns, value: walk}\n",
+        );
+        let nodes = load(&main, &BTreeMap::from([("out".into(), "elsewhere".into())])).unwrap();
+        assert_eq!(nodes.len(), 2);
+        assert_eq!(nodes[0].name.as_deref(), Some("rec"));
+        assert!(nodes[0].respawn);
+        assert_eq!(nodes[0].args.params[0], ("output".into(), P::String("elsewhere".into())));
+        assert_eq!(nodes[0].args.params[1], ("duration".into(), P::Double(30.0)));
+        assert_eq!(nodes[0].args.params[2], ("topics".into(), P::StringArray(vec!["/a".into(), "/b".into()])));
+        assert_eq!(nodes[0].args.remaps, [("x".to_string(), "/y".to_string())]);
+        assert_eq!((nodes[1].exec.as_str(), nodes[1].args.namespace.as_str()), ("player", "/walk"));
+    }
+
+    #[test]
+    fn errors_name_file_line_and_key() {
+        let dir = tmp("bad");
+        let f = write(&dir, "bad.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    paramz: []\n");
+        let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
+        assert!(e.contains("bad.launch.yaml") && e.contains("paramz") && e.contains("line 5"), "{e}");
+        let f = write(&dir, "var.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: $(var nope)\n");
+        let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
+        assert!(e.contains("line 4") && e.contains("$(var nope)"), "{e}");
+    }
+
+    #[test]
+    fn ros_args_round_trip() {
+        let args = NodeArgs { name: Some("n".into()), namespace: "/a".into(), params: vec![("s".into(), P::String("1.0".into())), ("d".into(), P::Double(2.0)), ("l".into(), P::StringArray(vec!["/x".into()]))], ..Default::default() };
+        let (parsed, _) = NodeArgs::parse(&to_ros_args(&args)).unwrap();
+        assert_eq!(parsed, args);
+    }
+}

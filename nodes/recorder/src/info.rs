@@ -1,0 +1,60 @@
+//! `a2v bag info`: what `ros2 bag info` prints, read from the files themselves (so it also works
+//! on a cut-off bag whose metadata.yaml is stale).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::reader::{bag_files, scan_file};
+
+pub fn info(bag: &Path) -> Result<String> {
+    let files = bag_files(bag)?;
+    let mut size = 0;
+    let mut topics: Vec<(String, String, u64)> = Vec::new();
+    let (mut start, mut end, mut count) = (u64::MAX, 0u64, 0u64);
+    let mut warnings = Vec::new();
+    for path in &files {
+        size += std::fs::metadata(path)?.len();
+        let scan = scan_file(path)?;
+        if let Some(why) = scan.truncated {
+            warnings.push(format!("{} is cut off ({why}); `a2v bag reindex` repairs it", path.display()));
+        } else if !scan.has_summary {
+            warnings.push(format!("{} has no summary; `a2v bag reindex` adds one", path.display()));
+        }
+        for m in &scan.messages {
+            start = start.min(m.log_time);
+            end = end.max(m.log_time);
+            count += 1;
+            match topics.iter_mut().find(|t| t.0 == m.topic) {
+                Some(t) => t.2 += 1,
+                None => topics.push((m.topic.clone(), m.type_name.clone(), 1)),
+            }
+        }
+    }
+    if count == 0 {
+        start = 0;
+    }
+    topics.sort();
+    let names: Vec<String> = files.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    let mut out = String::new();
+    writeln!(out, "Files:             {}", names.join(", "))?;
+    writeln!(out, "Bag size:          {:.1} MiB", size as f64 / (1 << 20) as f64)?;
+    writeln!(out, "Storage id:        mcap")?;
+    writeln!(out, "Duration:          {:.9}s", (end - start) as f64 / 1e9)?;
+    writeln!(out, "Start:             {:.9}", start as f64 / 1e9)?;
+    writeln!(out, "End:               {:.9}", end as f64 / 1e9)?;
+    writeln!(out, "Messages:          {count}")?;
+    write!(out, "Topic information: ")?;
+    for (i, (name, ty, n)) in topics.iter().enumerate() {
+        let pad = if i == 0 { "" } else { "                   " };
+        writeln!(out, "{pad}Topic: {name} | Type: {ty} | Count: {n} | Serialization Format: cdr")?;
+    }
+    if topics.is_empty() {
+        writeln!(out)?;
+    }
+    for w in warnings {
+        writeln!(out, "warning: {w}")?;
+    }
+    Ok(out)
+}

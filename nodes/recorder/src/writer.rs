@@ -1,0 +1,257 @@
+//! Writes a rosbag2 bag: a folder with metadata.yaml and one or more MCAP files (profile ros2,
+//! ros2msg schemas, cdr messages, compressed chunks with message indexes, a summary with
+//! statistics), split by size or duration on request.
+//!
+//! Cut-off safety: the open chunk is closed and flushed to disk every `flush_interval`, and
+//! metadata.yaml is rewritten at every split, so a SIGKILL loses at most that interval; what
+//! is on disk reads as complete chunks (and `a2v bag reindex` restores the summary).
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _, Result};
+
+use crate::metadata::{BagMetadata, FileInfo, Nanoseconds, StartingTime, TopicMetadata, TopicWithCount};
+use crate::qos::{to_channel_metadata, QosYaml};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChunkCompression {
+    None,
+    Lz4,
+    Zstd,
+}
+
+impl std::str::FromStr for ChunkCompression {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "none" | "" => ChunkCompression::None,
+            "lz4" => ChunkCompression::Lz4,
+            "zstd" => ChunkCompression::Zstd,
+            _ => bail!("unknown chunk compression {s:?}: expected none, lz4 or zstd"),
+        })
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct BagOptions {
+    pub compression: ChunkCompression,
+    pub chunk_size: u64,
+    /// Start a new file once the current one holds this many bytes.
+    pub max_file_size: Option<u64>,
+    /// Start a new file once the current one spans this long in message time.
+    pub max_file_duration: Option<Duration>,
+    pub flush_interval: Duration,
+}
+
+impl Default for BagOptions {
+    fn default() -> Self {
+        BagOptions {
+            compression: ChunkCompression::Zstd,
+            chunk_size: 4 << 20,
+            max_file_size: None,
+            max_file_duration: None,
+            flush_interval: Duration::from_secs(1),
+        }
+    }
+}
+
+pub struct BagWriter {
+    dir: PathBuf,
+    options: BagOptions,
+    topics: BTreeMap<String, TopicWithCount>,
+    files: Vec<FileInfo>,
+    current: Option<OpenFile>,
+}
+
+struct OpenFile {
+    writer: mcap::Writer<BufWriter<File>>,
+    info: FileInfo,
+    channels: HashMap<String, (u16, u32)>,
+    bytes: u64,
+    last_flush: Instant,
+}
+
+impl BagWriter {
+    /// Creates the bag folder; it must not exist yet (as `ros2 bag record` refuses to overwrite).
+    pub fn create(dir: &Path, options: BagOptions) -> Result<Self> {
+        if dir.exists() {
+            bail!("bag folder {} already exists; choose another -o", dir.display());
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create bag folder {}", dir.display()))?;
+        let mut writer = BagWriter { dir: dir.to_owned(), options, topics: BTreeMap::new(), files: vec![], current: None };
+        writer.open_file()?;
+        Ok(writer)
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Declares a topic (its schema and channel go into the file at once, as rosbag2 does);
+    /// messages can be written to it from then on.
+    pub fn add_topic(&mut self, name: &str, type_name: &str, qos: Vec<QosYaml>) -> Result<()> {
+        if self.topics.contains_key(name) {
+            return Ok(());
+        }
+        let topic_metadata = TopicMetadata {
+            name: name.to_owned(),
+            type_name: type_name.to_owned(),
+            serialization_format: "cdr".into(),
+            offered_qos_profiles: qos,
+            type_description_hash: String::new(),
+        };
+        if let Some(file) = self.current.as_mut() {
+            file.add_topic(&topic_metadata)?;
+        }
+        self.topics.insert(name.to_owned(), TopicWithCount { topic_metadata, message_count: 0 });
+        Ok(())
+    }
+
+    /// Writes one serialised message (CDR with its encapsulation header), stamped with the time
+    /// it was received (`log_time`) and sent (`publish_time`), in nanoseconds since the epoch.
+    pub fn write(&mut self, topic: &str, log_time: u64, publish_time: u64, cdr: &[u8]) -> Result<()> {
+        if !self.topics.contains_key(topic) {
+            bail!("topic {topic} was not added to the bag");
+        }
+        if self.needs_split(log_time) {
+            self.close_file()?;
+            self.open_file()?;
+        }
+        let Some(file) = self.current.as_mut() else { bail!("the bag is closed") };
+        let (channel_id, sequence) = file.channels.get_mut(topic).map(|(id, seq)| {
+            *seq += 1;
+            (*id, *seq)
+        }).expect("every added topic has a channel in the open file");
+        let header = mcap::records::MessageHeader { channel_id, sequence, log_time, publish_time };
+        file.writer.write_to_known_channel(&header, cdr).context("cannot write to the MCAP file")?;
+        file.bytes += cdr.len() as u64 + 31;
+        let info = &mut file.info;
+        if info.message_count == 0 || log_time < info.starting_time.nanoseconds_since_epoch {
+            let end = info.starting_time.nanoseconds_since_epoch + info.duration.nanoseconds;
+            info.starting_time.nanoseconds_since_epoch = log_time;
+            info.duration.nanoseconds = end.max(log_time) - log_time;
+        }
+        let start = info.starting_time.nanoseconds_since_epoch;
+        info.duration.nanoseconds = info.duration.nanoseconds.max(log_time - start);
+        info.message_count += 1;
+        self.topics.get_mut(topic).unwrap().message_count += 1;
+        if file.last_flush.elapsed() >= self.options.flush_interval {
+            file.writer.flush().context("cannot flush the MCAP file")?;
+            file.last_flush = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Finishes the open file (summary, footer) and writes the final metadata.yaml.
+    pub fn close(mut self) -> Result<BagMetadata> {
+        self.close_file()?;
+        let meta = self.metadata();
+        meta.write(&self.dir)?;
+        Ok(meta)
+    }
+
+    pub fn metadata(&self) -> BagMetadata {
+        let mut files = self.files.clone();
+        files.extend(self.current.as_ref().map(|f| f.info.clone()));
+        summarize(&files, self.topics.values().cloned().collect())
+    }
+
+    fn needs_split(&self, log_time: u64) -> bool {
+        let Some(file) = &self.current else { return false };
+        let too_big = self.options.max_file_size.is_some_and(|max| file.bytes >= max);
+        let too_long = self.options.max_file_duration.is_some_and(|max| {
+            file.info.message_count > 0 && log_time.saturating_sub(file.info.starting_time.nanoseconds_since_epoch) >= max.as_nanos() as u64
+        });
+        too_big || too_long
+    }
+
+    fn open_file(&mut self) -> Result<()> {
+        let name = self.dir.file_name().and_then(|n| n.to_str()).unwrap_or("bag").to_owned();
+        let file_name = format!("{name}_{}.mcap", self.files.len());
+        let path = self.dir.join(&file_name);
+        let file = File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        let writer = write_options(&self.options).create(BufWriter::with_capacity(1 << 20, file))?;
+        let mut open = OpenFile {
+            writer,
+            info: FileInfo { path: file_name, starting_time: StartingTime::default(), duration: Nanoseconds::default(), message_count: 0 },
+            channels: HashMap::new(),
+            bytes: 0,
+            last_flush: Instant::now(),
+        };
+        for t in self.topics.values() {
+            open.add_topic(&t.topic_metadata)?;
+        }
+        self.current = Some(open);
+        self.metadata().write(&self.dir)
+    }
+
+    fn close_file(&mut self) -> Result<()> {
+        if let Some(mut file) = self.current.take() {
+            file.writer.finish().with_context(|| format!("cannot finish {}", file.info.path))?;
+            self.files.push(file.info);
+            self.metadata().write(&self.dir)?;
+        }
+        Ok(())
+    }
+}
+
+impl OpenFile {
+    fn add_topic(&mut self, topic: &TopicMetadata) -> Result<()> {
+        let id = add_channel(&mut self.writer, topic)?;
+        self.channels.insert(topic.name.clone(), (id, 0));
+        Ok(())
+    }
+}
+
+pub(crate) fn write_options(options: &BagOptions) -> mcap::WriteOptions {
+    let compression = match options.compression {
+        ChunkCompression::None => None,
+        ChunkCompression::Lz4 => Some(mcap::Compression::Lz4),
+        ChunkCompression::Zstd => Some(mcap::Compression::Zstd),
+    };
+    mcap::WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("action2video a2v-recorder ", env!("CARGO_PKG_VERSION")))
+        .compression(compression)
+        .chunk_size(Some(options.chunk_size))
+}
+
+/// Adds the schema (full ros2msg definition) and channel (cdr, with rosbag2's metadata) of a topic.
+pub(crate) fn add_channel<W: std::io::Write + std::io::Seek>(writer: &mut mcap::Writer<W>, topic: &TopicMetadata) -> Result<u16> {
+    let definition = a2v_msgs::definition::full_definition(&topic.type_name).unwrap_or_default();
+    let schema = writer.add_schema(&topic.type_name, "ros2msg", definition.as_bytes())?;
+    let metadata = BTreeMap::from([
+        ("offered_qos_profiles".to_owned(), to_channel_metadata(&topic.offered_qos_profiles)),
+        ("topic_type_hash".to_owned(), topic.type_description_hash.clone()),
+    ]);
+    Ok(writer.add_channel(schema, &topic.name, "cdr", &metadata)?)
+}
+
+/// Bag-level metadata from its files and topics.
+pub(crate) fn summarize(files: &[FileInfo], topics: Vec<TopicWithCount>) -> BagMetadata {
+    let start = files.iter().filter(|f| f.message_count > 0).map(|f| f.starting_time.nanoseconds_since_epoch).min().unwrap_or(0);
+    let end = files
+        .iter()
+        .filter(|f| f.message_count > 0)
+        .map(|f| f.starting_time.nanoseconds_since_epoch + f.duration.nanoseconds)
+        .max()
+        .unwrap_or(start);
+    BagMetadata {
+        version: 9,
+        storage_identifier: "mcap".into(),
+        duration: Nanoseconds { nanoseconds: end - start },
+        starting_time: StartingTime { nanoseconds_since_epoch: start },
+        message_count: files.iter().map(|f| f.message_count).sum(),
+        topics_with_message_count: topics,
+        compression_format: String::new(),
+        compression_mode: String::new(),
+        relative_file_paths: files.iter().map(|f| f.path.clone()).collect(),
+        files: files.to_vec(),
+        custom_data: Default::default(),
+        ros_distro: "jazzy".into(),
+    }
+}

@@ -1,0 +1,110 @@
+//! Helpers shared by the whole-graph and interop tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output};
+use std::time::{Duration, Instant};
+
+use a2v_graph::{Context, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
+use a2v_msgs::builtin_interfaces::Time;
+use a2v_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+use a2v_msgs::sensor_msgs::{Image, JointState};
+use a2v_msgs::std_msgs::Header;
+use a2v_msgs::tf2_msgs::TFMessage;
+
+pub const A2V: &str = env!("CARGO_BIN_EXE_a2v");
+
+/// Each test talks on its own DDS domain so tests running side by side never cross.
+pub fn discovery(domain_id: u16) -> Discovery {
+    Discovery { domain_id, range: DiscoveryRange::Localhost, static_peers: vec![], receive_buffer: 16 << 20 }
+}
+
+pub fn context(domain_id: u16) -> Context {
+    a2v_graph::context(&discovery(domain_id)).expect("DDS context on loopback")
+}
+
+pub fn node(context: &Context, name: &str) -> Node {
+    Node::new(context, name, &[], &NodeArgs::default(), Shutdown::new()).expect("test node")
+}
+
+pub fn python() -> String {
+    std::env::var("A2V_PYTHON").expect("A2V_PYTHON is unset: run scripts/setup.sh and source the env file it prints")
+}
+
+pub fn interop_script(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/interop").join(name)
+}
+
+/// A Python interop script, on the given domain, with loopback-only Cyclone settings.
+pub fn python_command(script: &str, domain_id: u16) -> Command {
+    let mut cmd = Command::new(python());
+    cmd.arg(interop_script(script)).env("ROS_DOMAIN_ID", domain_id.to_string());
+    cmd
+}
+
+/// The a2v binary, on the given domain, discovering on loopback only.
+pub fn a2v(domain_id: u16) -> Command {
+    let mut cmd = Command::new(A2V);
+    cmd.env("ROS_DOMAIN_ID", domain_id.to_string()).env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST");
+    cmd
+}
+
+pub fn scratch_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("a2v-test-{tag}-{}-{}", std::process::id(), now_nanos()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn now_nanos() -> u128 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos()
+}
+
+pub fn wait_output(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!("child ran past {limit:?}:\nstdout: {}\nstderr: {}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+pub fn stamp(i: u32) -> Time {
+    Time { sec: 1_700_000_000 + i as i32, nanosec: i * 1000 + 7 }
+}
+
+pub fn joint_state(i: u32) -> JointState {
+    JointState {
+        header: Header { stamp: stamp(i), frame_id: "pelvis".into() },
+        name: vec!["left_hip_x".into(), "left_hip_y".into(), "left_knee_x".into()],
+        position: vec![0.1 * i as f64, -0.5, (i as f64).sin()],
+        velocity: vec![],
+        effort: vec![],
+    }
+}
+
+pub fn tf(i: u32) -> TFMessage {
+    TFMessage {
+        transforms: vec![TransformStamped {
+            header: Header { stamp: stamp(i), frame_id: "world".into() },
+            child_frame_id: "pelvis".into(),
+            transform: Transform { translation: Vector3 { x: 0.01 * i as f64, y: 0.0, z: 0.9 }, rotation: Quaternion::IDENTITY },
+        }],
+    }
+}
+
+/// A 512×512 rgb8 image whose every byte depends on the frame index.
+pub fn image(i: u32, size: u32) -> Image {
+    Image {
+        header: Header { stamp: stamp(i), frame_id: "camera_front".into() },
+        height: size,
+        width: size,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: size * 3,
+        data: (0..size * size * 3).map(|k| ((k / 3 + i * 31 + (k % 3) * 85) % 256) as u8).collect(),
+    }
+}

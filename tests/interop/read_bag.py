@@ -1,0 +1,62 @@
+"""Reads a bag with two independent real implementations and prints every message once.
+
+- rosbags: rosbags.rosbag2.Reader (metadata.yaml and its MCAP storage plugin), decoding with
+  the Jazzy type store extended with action2video_msgs;
+- mcap: mcap.reader with mcap_ros2's decoder, which builds its decoders from the ros2msg
+  schemas stored in the file, and checks the header profile and the summary statistics.
+
+Both must agree on every message; then prints JSON lines {topic, type, log_time, value}."""
+import json
+import pathlib
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import Reader
+
+from ros_types import dumps, plain, typestore
+
+
+def plain_mcap(o):
+    if isinstance(o, (bytes, bytearray)):
+        return list(o)
+    if isinstance(o, (list, tuple)):
+        return [plain_mcap(v) for v in o]
+    if hasattr(o, '__slots__') and not isinstance(o, (int, float, str, bool)):
+        return {k: plain_mcap(getattr(o, k)) for k in o.__slots__ if not k.startswith('_')}
+    if hasattr(o, '__dict__'):
+        return {k: plain_mcap(v) for k, v in vars(o).items() if not k.startswith('_')}
+    return plain(o)
+
+
+bag = pathlib.Path(sys.argv[1])
+store = typestore()
+from_rosbags = []
+with Reader(bag) as reader:
+    for conn, timestamp, raw in reader.messages():
+        from_rosbags.append((conn.topic, conn.msgtype, timestamp, plain(store.deserialize_cdr(raw, conn.msgtype))))
+
+from_mcap = []
+for path in sorted(bag.glob('*.mcap')):
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        assert header.profile == 'ros2', f'{path}: profile {header.profile!r}, expected ros2'
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None, f'{path}: no summary statistics'
+        count = 0
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+            from_mcap.append((channel.topic, schema.name, message.log_time, plain_mcap(decoded)))
+            count += 1
+        assert summary.statistics.message_count == count, f'{path}: statistics say {summary.statistics.message_count}, file holds {count}'
+
+key = lambda m: (m[2], m[0])
+from_rosbags.sort(key=key)
+from_mcap.sort(key=key)
+assert len(from_rosbags) == len(from_mcap), f'rosbags read {len(from_rosbags)} messages, mcap {len(from_mcap)}'
+for a, b in zip(from_rosbags, from_mcap):
+    assert a[:3] == b[:3], f'{a[:3]} != {b[:3]}'
+    assert dumps(a[3]) == dumps(b[3]), f'{a[0]}: rosbags and mcap_ros2 decode differently:\n{dumps(a[3])[:500]}\n{dumps(b[3])[:500]}'
+for topic, msgtype, t, value in from_rosbags:
+    print(json.dumps({'topic': topic, 'type': msgtype, 'log_time': t, 'value': value}))
