@@ -1,0 +1,86 @@
+"""A Cyclone DDS peer for the interop tests, on ROS_DOMAIN_ID, discovering on loopback only.
+
+  sub TOPIC=TYPE... --count N --timeout S
+      subscribes (reliable) and prints one JSON line per sample: {topic, value}; image data is
+      replaced by its SHA-256 ("data_sha256") and length. Exits after N samples per topic.
+  pub --timeout S
+      reads JSON lines {topic, type, value} on stdin, waits until each topic has a matched
+      reader, publishes them in order, and waits for acknowledgement before exiting.
+"""
+import argparse
+import hashlib
+import json
+import sys
+import time
+
+from ros_idl import RELIABLE, TYPES, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+
+
+def dds_topic(participant, name, typename):
+    return Topic(participant, 'rt' + name, TYPES[typename], qos=RELIABLE)
+
+
+def subscribe(args):
+    participant = DomainParticipant(domain_id())
+    readers = {}
+    for spec in args.topics:
+        name, typename = spec.split('=')
+        readers[name] = DataReader(participant, dds_topic(participant, name, typename), qos=RELIABLE)
+    print(json.dumps({'ready': True}), flush=True)
+    got = {name: 0 for name in readers}
+    deadline = time.monotonic() + args.timeout
+    while time.monotonic() < deadline and any(n < args.count for n in got.values()):
+        idle = True
+        for name, reader in readers.items():
+            for sample in reader.take(N=100):
+                idle = False
+                value = plain(sample)
+                if isinstance(sample, Image):
+                    data = bytes(sample.data)
+                    value['data'] = {'data_sha256': hashlib.sha256(data).hexdigest(), 'len': len(data)}
+                got[name] += 1
+                print(json.dumps({'topic': name, 'value': value}), flush=True)
+        if idle:
+            time.sleep(0.002)
+    return 0 if all(n >= args.count for n in got.values()) else 3
+
+
+def publish(args):
+    participant = DomainParticipant(domain_id())
+    messages = [json.loads(line) for line in sys.stdin if line.strip()]
+    writers = {}
+    for m in messages:
+        if m['topic'] not in writers:
+            writers[m['topic']] = DataWriter(participant, dds_topic(participant, m['topic'], m['type']), qos=RELIABLE)
+    deadline = time.monotonic() + args.timeout
+    while any(w.get_publication_matched_status().current_count == 0 for w in writers.values()):
+        if time.monotonic() > deadline:
+            print('no subscriber matched', file=sys.stderr)
+            return 2
+        time.sleep(0.01)
+    time.sleep(0.3)
+    for m in messages:
+        writers[m['topic']].write(build(TYPES[m['type']], m['value']))
+        time.sleep(0.005)
+    for w in writers.values():
+        w.wait_for_acks(duration(seconds=5))
+    time.sleep(0.5)
+    return 0
+
+
+from cyclonedds.util import duration  # noqa: E402
+
+parser = argparse.ArgumentParser()
+sub = parser.add_subparsers(dest='mode', required=True)
+s = sub.add_parser('sub')
+s.add_argument('topics', nargs='+')
+s.add_argument('--count', type=int, default=1)
+s.add_argument('--timeout', type=float, default=30)
+p = sub.add_parser('pub')
+p.add_argument('--timeout', type=float, default=30)
+args = parser.parse_args()
+sys.exit(subscribe(args) if args.mode == 'sub' else publish(args))

@@ -1,0 +1,119 @@
+"""ROS 2 message types as Cyclone DDS IDL structs, with the DDS names rmw_cyclonedds uses, and
+the loopback-only discovery settings rmw_cyclonedds applies for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST.
+Import this before anything else from cyclonedds."""
+import os
+from dataclasses import dataclass
+
+os.environ['CYCLONEDDS_URI'] = (
+    '<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>'
+    '<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>'
+    '<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="localhost"/></Peers>'
+    '</Discovery></Domain></CycloneDDS>'
+)
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename='builtin_interfaces::msg::dds_::Time_'):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename='std_msgs::msg::dds_::Header_'):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class JointState(IdlStruct, typename='sensor_msgs::msg::dds_::JointState_'):
+    header: Header
+    name: sequence[str]
+    position: sequence[float64]
+    velocity: sequence[float64]
+    effort: sequence[float64]
+
+
+@dataclass
+class Vector3(IdlStruct, typename='geometry_msgs::msg::dds_::Vector3_'):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename='geometry_msgs::msg::dds_::Quaternion_'):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Transform(IdlStruct, typename='geometry_msgs::msg::dds_::Transform_'):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+class TransformStamped(IdlStruct, typename='geometry_msgs::msg::dds_::TransformStamped_'):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+class TFMessage(IdlStruct, typename='tf2_msgs::msg::dds_::TFMessage_'):
+    transforms: sequence[TransformStamped]
+
+
+@dataclass
+class Image(IdlStruct, typename='sensor_msgs::msg::dds_::Image_'):
+    header: Header
+    height: uint32
+    width: uint32
+    encoding: str
+    is_bigendian: uint8
+    step: uint32
+    data: sequence[uint8]
+
+
+TYPES = {
+    'sensor_msgs/msg/JointState': JointState,
+    'tf2_msgs/msg/TFMessage': TFMessage,
+    'sensor_msgs/msg/Image': Image,
+}
+
+# rclcpp's default: reliable, volatile, keep last 10.
+RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+
+
+def domain_id():
+    return int(os.environ.get('ROS_DOMAIN_ID', '0'))
+
+
+def build(cls, value):
+    """An IDL struct from a plain dict as serde_json writes our messages."""
+    kwargs = {}
+    for name, ftype in cls.__annotations__.items():
+        v = value[name]
+        if isinstance(ftype, type) and issubclass(ftype, IdlStruct):
+            v = build(ftype, v)
+        elif name == 'transforms':
+            v = [build(TransformStamped, t) for t in v]
+        kwargs[name] = v
+    return cls(**kwargs)
+
+
+def plain(o):
+    if isinstance(o, IdlStruct):
+        return {k: plain(getattr(o, k)) for k in type(o).__annotations__}
+    if isinstance(o, (bytes, bytearray)):
+        return list(o)
+    if isinstance(o, (list, tuple)):
+        return [plain(v) for v in o]
+    return o
