@@ -1,5 +1,6 @@
 """Shared helpers for the interop tests: the rosbags Jazzy type store extended with
 action2video_msgs, and conversion between rosbags messages and plain JSON-like values."""
+import dataclasses
 import json
 import pathlib
 
@@ -42,9 +43,10 @@ def _build_field(store, spec, value):
 
 
 def plain(msg):
-    """A rosbags message as plain Python values, numpy arrays as lists."""
-    if hasattr(msg, '__dataclass_fields__'):
-        return {name: plain(getattr(msg, name)) for name in msg.__dataclass_fields__ if name != '__msgtype__'}
+    """A rosbags message as plain Python values, numpy arrays as lists. ROS field names are
+    lower case and constant names upper case, so upper-case attributes are constants."""
+    if dataclasses.is_dataclass(msg):
+        return {f.name: plain(getattr(msg, f.name)) for f in dataclasses.fields(msg) if f.name != '__msgtype__' and not f.name.isupper()}
     if isinstance(msg, np.ndarray):
         return msg.tolist()
     if isinstance(msg, (list, tuple)):

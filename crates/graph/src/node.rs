@@ -116,20 +116,26 @@ impl Node {
         Time::from_nanos(t.to_nanos())
     }
 
+    #[track_caller]
     pub fn debug(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Debug, msg.as_ref());
     }
+    #[track_caller]
     pub fn info(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Info, msg.as_ref());
     }
+    #[track_caller]
     pub fn warn(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Warn, msg.as_ref());
     }
+    #[track_caller]
     pub fn error(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Error, msg.as_ref());
     }
 
-    /// Logs as rclcpp does: `[LEVEL] [stamp] [name]: msg` on stderr, and the same on /rosout.
+    /// Logs as rclcpp does: `[LEVEL] [stamp] [name]: msg` on stderr, and the same on /rosout
+    /// with the caller's file and line.
+    #[track_caller]
     pub fn log(&self, level: LogLevel, msg: &str) {
         if (level as u8) < LOG_LEVEL.load(Ordering::Relaxed) {
             return;
@@ -145,6 +151,7 @@ impl Node {
             LogLevel::Fatal => RosLevel::Fatal,
         };
         let stamp = ros2_client::builtin_interfaces::Time::now();
-        self.inner.rosout_raw(stamp, ros_level, &self.base_name, msg, file!(), "", line!());
+        let caller = std::panic::Location::caller();
+        self.inner.rosout_raw(stamp, ros_level, &self.base_name, msg, caller.file(), "", caller.line());
     }
 }

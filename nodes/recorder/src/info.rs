@@ -41,9 +41,10 @@ pub fn info(bag: &Path) -> Result<String> {
     writeln!(out, "Files:             {}", names.join(", "))?;
     writeln!(out, "Bag size:          {:.1} MiB", size as f64 / (1 << 20) as f64)?;
     writeln!(out, "Storage id:        mcap")?;
-    writeln!(out, "Duration:          {:.9}s", (end - start) as f64 / 1e9)?;
-    writeln!(out, "Start:             {:.9}", start as f64 / 1e9)?;
-    writeln!(out, "End:               {:.9}", end as f64 / 1e9)?;
+    let secs = |ns: u64| format!("{}.{:09}", ns / 1_000_000_000, ns % 1_000_000_000);
+    writeln!(out, "Duration:          {}s", secs(end - start))?;
+    writeln!(out, "Start:             {} (s since the epoch)", secs(start))?;
+    writeln!(out, "End:               {}", secs(end))?;
     writeln!(out, "Messages:          {count}")?;
     write!(out, "Topic information: ")?;
     for (i, (name, ty, n)) in topics.iter().enumerate() {

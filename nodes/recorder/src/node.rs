@@ -61,8 +61,12 @@ pub async fn run_recorder(node: Node) -> Result<()> {
             stop.trigger();
         });
     }
+    // A participant of its own: RustDDS does not report the writers of the participant a reader
+    // lives in, and in a launched graph the recorder shares the process with what it records.
+    let discovery = a2v_graph::Discovery { domain_id: node.context().domain_id(), ..a2v_graph::Discovery::from_env()? };
+    let context = a2v_graph::context(&discovery)?;
     node.info(format!("recording to {}", options.output.display()));
-    let meta = record(node.context(), options.clone(), shutdown, |m| node.info(m)).await?;
+    let meta = record(&context, options.clone(), shutdown, |m| node.info(m)).await?;
     node.info(format!("wrote {} messages on {} topics to {}", meta.message_count, meta.topics_with_message_count.len(), options.output.display()));
     Ok(())
 }

@@ -1,0 +1,88 @@
+//! Whole-graph tests of the launcher: the demo launch file replays the sample bag through the
+//! player and records it, in one process and as one process per node; SIGINT shuts the graph
+//! down cleanly, leaving a finished bag.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use common::*;
+
+fn repo(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+fn read_with_peers(bag: &Path) -> Vec<serde_json::Value> {
+    let out = std::process::Command::new(python()).arg(interop_script("read_bag.py")).arg(bag).output().unwrap();
+    assert!(out.status.success(), "rosbags/mcap could not read {}: {}", bag.display(), String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+fn values_on(messages: &[serde_json::Value], topic: &str) -> Vec<serde_json::Value> {
+    messages.iter().filter(|m| m["topic"] == topic).map(|m| m["value"].clone()).collect()
+}
+
+fn demo_records_the_sample_bag(domain: u16, extra: &[&str]) {
+    let out_bag = scratch_dir("launch").join("demo_bag");
+    let run = a2v(domain)
+        .arg("launch")
+        .args(extra)
+        .arg(repo("launch_configs/demo.launch.yaml"))
+        .arg(format!("bag:={}", repo("bags/sample_walk").display()))
+        .arg(format!("output:={}", out_bag.display()))
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
+    let sample = read_with_peers(&repo("bags/sample_walk"));
+    let recorded = read_with_peers(&out_bag);
+    for topic in ["/joint_states", "/tf"] {
+        let expected = values_on(&sample, topic);
+        assert_eq!(expected.len(), 60);
+        assert_eq!(values_on(&recorded, topic), expected, "{topic} recorded differs from the bag played");
+    }
+    assert!(recorded.iter().any(|m| m["topic"] == "/rosout"), "the nodes' logs reach /rosout");
+}
+
+#[test]
+fn demo_graph_in_one_process_records_what_it_plays() {
+    demo_records_the_sample_bag(51, &[]);
+}
+
+#[test]
+fn demo_graph_as_processes_records_what_it_plays() {
+    demo_records_the_sample_bag(52, &["--processes"]);
+}
+
+#[test]
+fn sigint_closes_the_bag_cleanly() {
+    let domain = 53;
+    let out_bag = scratch_dir("sigint").join("bag");
+    let child = a2v(domain)
+        .args(["run", "recorder", "--ros-args", "-p"])
+        .arg(format!("output:={}", out_bag.display()))
+        .args(["-p", "topics:=[/joint_states]"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--delay", "1.5", "--topics", "/joint_states"]).output().unwrap();
+    assert!(player.status.success());
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    assert!(std::process::Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let out = wait_output(child, Duration::from_secs(10));
+    assert!(out.status.success(), "the recorder did not exit cleanly on SIGINT: {}", String::from_utf8_lossy(&out.stderr));
+    let scan = a2v_recorder::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
+    assert!(scan.has_summary && scan.truncated.is_none(), "SIGINT must leave a finished file (summary and footer)");
+    assert_eq!(read_with_peers(&out_bag).len(), 60);
+}
+
+#[test]
+fn unknown_parameters_are_refused_with_the_known_ones() {
+    let out = a2v(54).args(["run", "recorder", "--ros-args", "-p", "outptu:=x"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no parameter 'outptu'") && err.contains("output"), "{err}");
+    let out = a2v(54).args(["run", "player", "--ros-args", "-p", "rate:=fast"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expects double, got string \"fast\""));
+}
