@@ -10,6 +10,8 @@ use a2v_recorder::{info, node as recorder, play, record, reindex, BagOptions, Ch
 use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
+mod bench;
+
 #[derive(Parser)]
 #[command(name = "a2v", version, about = "action2video as a ROS 2 node graph")]
 struct Cli {
@@ -43,6 +45,33 @@ enum Command {
     },
     /// Show what this build links and how it discovers peers.
     Doctor,
+    /// Measure the figures of docs/BENCHMARKS.md on this machine.
+    Bench {
+        #[command(subcommand)]
+        command: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Image streams over DDS on loopback: ours→ours, ours→Cyclone, Cyclone→Cyclone.
+    Dds {
+        /// Seconds per run.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+    },
+    /// Bag writing speed against a raw sequential write to the same disk.
+    Bag {
+        #[arg(long, default_value = "out/bench")]
+        dir: PathBuf,
+        #[arg(long, default_value_t = 600)]
+        frames: usize,
+    },
+    /// CDR encode/decode of a 1024×1024 rgb8 image.
+    Cdr {
+        #[arg(long, default_value_t = 50)]
+        iterations: usize,
+    },
 }
 
 #[derive(Subcommand)]
@@ -152,6 +181,24 @@ async fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Bag { command } => bag(command, shutdown).await,
+        Command::Bench { command } => match command {
+            BenchCommand::Dds { seconds } => {
+                let repo = std::env::current_dir()?;
+                let spec = |size, streams, rate| bench::StreamSpec { size, streams, rate, seconds };
+                println!("{}", bench::DDS_HEADER);
+                bench::dds(&repo, &[spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)]).await?;
+                Ok(())
+            }
+            BenchCommand::Bag { dir, frames } => {
+                std::fs::create_dir_all(&dir)?;
+                print!("{}", bench::bag(&dir, frames)?);
+                Ok(())
+            }
+            BenchCommand::Cdr { iterations } => {
+                print!("{}", bench::cdr(iterations)?);
+                Ok(())
+            }
+        },
         Command::Doctor => {
             let d = a2v_graph::Discovery::from_env()?;
             println!("ROS domain:        {}", d.domain_id);

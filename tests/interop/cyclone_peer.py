@@ -38,6 +38,8 @@ def subscribe(args):
         for name, reader in readers.items():
             for sample in reader.take(N=100):
                 idle = False
+                if not hasattr(sample, '__annotations__') or type(sample).__name__ == 'InvalidSample':
+                    continue
                 value = plain(sample)
                 if isinstance(sample, Image):
                     data = bytes(sample.data)
