@@ -25,6 +25,8 @@ pub struct StreamSpec {
     pub streams: usize,
     pub rate: f64,
     pub seconds: f64,
+    /// Our publishers spread the streams evenly over each period.
+    pub stagger: bool,
 }
 
 impl StreamSpec {
@@ -40,6 +42,7 @@ pub struct Outcome {
     pub path: &'static str,
     pub spec: StreamSpec,
     pub received: usize,
+    /// From the first message received to the last, plus one period.
     pub seconds: f64,
     pub latency_ns: Vec<u64>,
 }
@@ -109,8 +112,10 @@ async fn publish_ours(domain: u16, spec: StreamSpec) -> Result<()> {
     let template = image(spec.size);
     let start = tokio::time::Instant::now();
     for i in 0..spec.count() {
-        tokio::time::sleep_until(start + Duration::from_secs_f64(i as f64 / spec.rate)).await;
-        for p in &pubs {
+        for (k, p) in pubs.iter().enumerate() {
+            // Staggered streams spread their bursts over the period instead of sending all at once.
+            let offset = if spec.stagger { k as f64 / (spec.rate * spec.streams as f64) } else { 0.0 };
+            tokio::time::sleep_until(start + Duration::from_secs_f64(i as f64 / spec.rate + offset)).await;
             let mut m = template.clone();
             m.header.stamp = now_time();
             if let Err(e) = p.async_publish(m).await {
@@ -130,20 +135,21 @@ async fn receive_ours(domain: u16, spec: StreamSpec, limit: Duration) -> Result<
     let total = spec.streams * spec.count();
     let mut streams = futures::stream::select_all(subs.iter().map(|s| Box::pin(s.async_stream())));
     let mut latency = Vec::with_capacity(total);
-    let mut first = None;
+    let (mut first, mut last) = (None, None);
     let deadline = tokio::time::Instant::now() + limit;
     while latency.len() < total {
         match tokio::time::timeout_at(deadline, streams.next()).await {
             Ok(Some(Ok((msg, _)))) => {
                 latency.push(age_ns(&msg.header.stamp));
                 first.get_or_insert_with(Instant::now);
+                last = Some(Instant::now());
             }
             Ok(Some(Err(_))) => {}
             Ok(None) | Err(_) => break,
         }
     }
-    let seconds = first.map(|f| f.elapsed().as_secs_f64()).unwrap_or(0.0).max(spec.seconds);
-    Ok((latency.len(), seconds, latency))
+    let span = first.zip(last).map(|(f, l)| l.duration_since(f).as_secs_f64()).unwrap_or(0.0);
+    Ok((latency.len(), span + 1.0 / spec.rate, latency))
 }
 
 fn cyclone_sub(repo: &Path, domain: u16, spec: StreamSpec) -> Result<(std::process::Child, BufReader<std::process::ChildStdout>)> {
@@ -169,7 +175,9 @@ fn cyclone_result(mut child: std::process::Child, mut out: BufReader<std::proces
     let v: serde_json::Value = serde_json::from_str(&line).context("no result from the Cyclone subscriber")?;
     let received: usize = v["received"].as_array().unwrap().iter().map(|n| n.as_u64().unwrap() as usize).sum();
     let latency: Vec<u64> = v["latency_ns"].as_array().unwrap().iter().map(|n| n.as_i64().unwrap().max(0) as u64).collect();
-    Ok((received, spec.seconds, latency))
+    // Messages per second over the span in which they arrived, plus the last period.
+    let span = v["span_s"].as_f64().unwrap_or(0.0) + 1.0 / spec.rate;
+    Ok((received, span, latency))
 }
 
 pub async fn dds(repo: &Path, specs: &[StreamSpec]) -> Result<Vec<Outcome>> {

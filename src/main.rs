@@ -59,6 +59,9 @@ enum BenchCommand {
         /// Seconds per run.
         #[arg(long, default_value_t = 5.0)]
         seconds: f64,
+        /// Spread our streams evenly over each period instead of publishing them together.
+        #[arg(long)]
+        stagger: bool,
     },
     /// Bag writing speed against a raw sequential write to the same disk.
     Bag {
@@ -182,9 +185,9 @@ async fn run(cli: Cli) -> Result<()> {
         }
         Command::Bag { command } => bag(command, shutdown).await,
         Command::Bench { command } => match command {
-            BenchCommand::Dds { seconds } => {
+            BenchCommand::Dds { seconds, stagger } => {
                 let repo = std::env::current_dir()?;
-                let spec = |size, streams, rate| bench::StreamSpec { size, streams, rate, seconds };
+                let spec = |size, streams, rate| bench::StreamSpec { size, streams, rate, seconds, stagger };
                 println!("{}", bench::DDS_HEADER);
                 bench::dds(&repo, &[spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)]).await?;
                 Ok(())

@@ -27,6 +27,7 @@ def sub(args):
     print(json.dumps({'ready': True}), flush=True)
     received = [0] * args.streams
     latency = []
+    first = last = None
     deadline = time.monotonic() + args.timeout
     while time.monotonic() < deadline and sum(received) < args.streams * args.count:
         idle = True
@@ -36,11 +37,14 @@ def sub(args):
                 if not isinstance(sample, Image):  # an invalid sample: a writer went away
                     continue
                 now = time.time_ns()
+                first = first or now
+                last = now
                 received[k] += 1
                 latency.append(now - (sample.header.stamp.sec * 1_000_000_000 + sample.header.stamp.nanosec))
         if idle:
             time.sleep(0.0005)
-    print(json.dumps({'received': received, 'latency_ns': latency}), flush=True)
+    span = (last - first) / 1e9 if first else 0.0
+    print(json.dumps({'received': received, 'latency_ns': latency, 'span_s': span}), flush=True)
 
 
 def pub(args):

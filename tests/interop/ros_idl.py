@@ -4,11 +4,16 @@ Import this before anything else from cyclonedds."""
 import os
 from dataclasses import dataclass
 
+# A2V_CYCLONE_RCVBUF (e.g. 4MB) sets Cyclone's socket receive buffer, as ROS 2's DDS tuning
+# guide advises for large messages; unset, Cyclone keeps its default.
+_rcvbuf = os.environ.get('A2V_CYCLONE_RCVBUF')
 os.environ['CYCLONEDDS_URI'] = (
     '<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>'
     '<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>'
     '<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="localhost"/></Peers>'
-    '</Discovery></Domain></CycloneDDS>'
+    '</Discovery>'
+    + (f'<Internal><SocketReceiveBufferSize min="{_rcvbuf}"/></Internal>' if _rcvbuf else '')
+    + '</Domain></CycloneDDS>'
 )
 
 from cyclonedds.core import Policy, Qos  # noqa: E402

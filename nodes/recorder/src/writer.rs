@@ -255,3 +255,34 @@ pub(crate) fn summarize(files: &[FileInfo], topics: Vec<TopicWithCount>) -> BagM
         ros_distro: "jazzy".into(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reader::{bag_files, scan_file};
+
+    #[test]
+    fn splits_by_duration_and_lists_every_file_in_metadata() {
+        let dir = std::env::temp_dir().join(format!("a2v-writer-{}", std::process::id())).join("bag");
+        let _ = std::fs::remove_dir_all(&dir);
+        let options = BagOptions { max_file_duration: Some(Duration::from_secs(1)), compression: ChunkCompression::Lz4, ..BagOptions::default() };
+        let mut bag = BagWriter::create(&dir, options).unwrap();
+        bag.add_topic("/chatter", "std_msgs/msg/String", vec![]).unwrap();
+        let payload = a2v_msgs::to_cdr(&a2v_msgs::std_msgs::String { data: "hello".into() });
+        for i in 0..25u64 {
+            bag.write("/chatter", 1_000_000_000 + i * 100_000_000, 0, &payload).unwrap();
+        }
+        assert!(bag.write("/other", 0, 0, &payload).unwrap_err().to_string().contains("/other"));
+        let meta = bag.close().unwrap();
+        assert_eq!(meta.message_count, 25);
+        assert_eq!(meta.relative_file_paths, ["bag_0.mcap", "bag_1.mcap", "bag_2.mcap"]);
+        assert_eq!(meta.files.iter().map(|f| f.message_count).collect::<Vec<_>>(), [10, 10, 5]);
+        assert_eq!(meta.duration.nanoseconds, 2_400_000_000);
+        assert_eq!(crate::metadata::BagMetadata::read(&dir).unwrap(), meta);
+        let files = bag_files(&dir).unwrap();
+        let scans: Vec<_> = files.iter().map(|f| scan_file(f).unwrap()).collect();
+        assert!(scans.iter().all(|s| s.has_summary && s.truncated.is_none()));
+        assert_eq!(scans.iter().map(|s| s.messages.len()).sum::<usize>(), 25);
+        assert!(BagWriter::create(&dir, BagOptions::default()).unwrap_err().to_string().contains("already exists"));
+    }
+}
