@@ -68,13 +68,14 @@ for n in z.namelist():
   say "libtorch ready in $LIBTORCH"
 fi
 
+# cyclonedds, rosbags, mcap, mcap-ros2-support and their dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"
-PY_PINS=(cyclonedds==11.0.1 rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 numpy==2.2.6)
-PIN_STAMP="$VENV/.pins-$(echo "${PY_PINS[*]}" | sha256sum | cut -c1-12)"
+REQUIREMENTS="$(dirname "$0")/interop-requirements.txt"
+PIN_STAMP="$VENV/.pins-$(sha256sum "$REQUIREMENTS" | cut -c1-12)"
 if [ ! -f "$PIN_STAMP" ]; then
-  say "creating the interop venv (${PY_PINS[*]})"
+  say "creating the interop venv from $(basename "$REQUIREMENTS")"
   rm -rf "$VENV"; python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet --disable-pip-version-check "${PY_PINS[@]}" >&2
+  "$VENV/bin/pip" install --quiet --disable-pip-version-check --require-hashes --no-deps -r "$REQUIREMENTS" >&2
   touch "$PIN_STAMP"
 fi
 

@@ -123,3 +123,32 @@ async fn recording_killed_with_sigkill_reads_after_reindex() {
     let meta = a2v_recorder::metadata::BagMetadata::read(&bag).unwrap();
     assert_eq!(meta.message_count as usize, messages.len());
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn latched_topics_published_before_recording_are_recorded() {
+    let domain = 33;
+    let context = context(domain);
+    let mut node = node(&context, "describer");
+    let description = a2v_msgs::std_msgs::String { data: "<robot name=\"humanact12\"/>".into() };
+    let latched = node.publisher::<a2v_msgs::std_msgs::String>("/robot_description", qos::latched()).unwrap();
+    latched.async_publish(description.clone()).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+
+    let bag = scratch_dir("latched").join("bag");
+    let recorder = a2v(domain)
+        .args(["bag", "record", "-o"])
+        .arg(&bag)
+        .args(["/robot_description", "--max-messages", "1", "--duration", "15"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = tokio::task::spawn_blocking(move || wait_output(recorder, Duration::from_secs(20))).await.unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reliable, transient local"), "the recorder matches the latched QoS");
+    let messages = read_with_peers(&bag);
+    assert_eq!(messages.len(), 1, "the late-joining recorder gets the latched message");
+    assert_eq!(messages[0]["value"], serde_json::to_value(&description).unwrap());
+    let meta = a2v_recorder::metadata::BagMetadata::read(&bag).unwrap();
+    assert_eq!(meta.topics_with_message_count[0].topic_metadata.offered_qos_profiles[0].durability, "transient_local");
+    drop(latched);
+}

@@ -283,6 +283,6 @@ mod tests {
         let scans: Vec<_> = files.iter().map(|f| scan_file(f).unwrap()).collect();
         assert!(scans.iter().all(|s| s.has_summary && s.truncated.is_none()));
         assert_eq!(scans.iter().map(|s| s.messages.len()).sum::<usize>(), 25);
-        assert!(BagWriter::create(&dir, BagOptions::default()).unwrap_err().to_string().contains("already exists"));
+        assert!(BagWriter::create(&dir, BagOptions::default()).err().unwrap().to_string().contains("already exists"));
     }
 }
