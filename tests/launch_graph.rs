@@ -86,3 +86,29 @@ fn unknown_parameters_are_refused_with_the_known_ones() {
     let out = a2v(54).args(["run", "player", "--ros-args", "-p", "rate:=fast"]).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("expects double, got string \"fast\""));
 }
+
+#[test]
+fn sigint_to_the_launcher_reaches_every_node_process() {
+    let domain = 55;
+    let dir = scratch_dir("launch-sigint");
+    let out_bag = dir.join("bag");
+    let launch_file = dir.join("record.launch.yaml");
+    std::fs::write(
+        &launch_file,
+        format!(
+            "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    param:\n    - {{name: output, value: {}}}\n    - {{name: topics, value: [/joint_states]}}\n",
+            out_bag.display()
+        ),
+    )
+    .unwrap();
+    let launcher = a2v(domain).args(["launch", "--processes"]).arg(&launch_file).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--delay", "2", "--topics", "/joint_states"]).output().unwrap();
+    assert!(player.status.success());
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(std::process::Command::new("kill").args(["-INT", &launcher.id().to_string()]).status().unwrap().success());
+    let out = wait_output(launcher, Duration::from_secs(10));
+    assert!(out.status.success(), "launcher: {}", String::from_utf8_lossy(&out.stderr));
+    let scan = a2v_recorder::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
+    assert!(scan.has_summary, "the recorder process finished its bag on the forwarded SIGINT");
+    assert_eq!(scan.messages.len(), 60);
+}

@@ -305,7 +305,9 @@ pub async fn run_as_processes(exe: &Path, kinds: &[NodeKind], nodes: Vec<LaunchN
             _ = shutdown.requested() => {
                 for c in children.iter_mut().flatten() {
                     // SIGINT lets each node flush and close, as `ros2 launch` does.
-                    let _ = std::process::Command::new("kill").args(["-INT", &c.id().to_string()]).status();
+                    if let Some(pid) = rustix::process::Pid::from_raw(c.id() as i32) {
+                        let _ = rustix::process::kill_process(pid, rustix::process::Signal::INT);
+                    }
                 }
                 for c in children.iter_mut().flatten() {
                     let _ = c.wait();
@@ -319,8 +321,12 @@ pub async fn run_as_processes(exe: &Path, kinds: &[NodeKind], nodes: Vec<LaunchN
 }
 
 fn spawn_process(exe: &Path, launched: &LaunchNode) -> Result<Option<std::process::Child>> {
+    use std::os::unix::process::CommandExt;
     let mut cmd = std::process::Command::new(exe);
     cmd.args(["run", &launched.exec]).args(to_ros_args(&launched.args));
+    // A group of its own: a terminal's Ctrl-C reaches the launcher alone, which forwards one
+    // SIGINT (a second one would make a node exit without closing what it has open).
+    cmd.process_group(0);
     Ok(Some(cmd.spawn().with_context(|| format!("cannot start {} for node {}", exe.display(), launched.exec))?))
 }
 
