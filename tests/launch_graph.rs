@@ -38,8 +38,10 @@ fn demo_records_the_sample_bag(domain: u16, extra: &[&str]) {
     let recorded = read_with_peers(&out_bag);
     for topic in ["/joint_states", "/tf"] {
         let expected = values_on(&sample, topic);
+        let got = values_on(&recorded, topic);
         assert_eq!(expected.len(), 60);
-        assert_eq!(values_on(&recorded, topic), expected, "{topic} recorded differs from the bag played");
+        assert_eq!(got.len(), expected.len(), "{topic}: recorded {} of the {} messages played", got.len(), expected.len());
+        assert!(got == expected, "{topic} recorded differs from the bag played");
     }
     assert!(recorded.iter().any(|m| m["topic"] == "/rosout"), "the nodes' logs reach /rosout");
 }

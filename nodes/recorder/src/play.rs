@@ -91,7 +91,14 @@ pub async fn play(context: &Context, options: PlayOptions, shutdown: Shutdown, l
             }
         }
         if !options.looped || shutdown.is_triggered() {
-            return Ok(sent);
+            break;
         }
     }
+    // Reliable subscribers may still be repairing the last samples: dropping the writers now
+    // would lose them.
+    for writer in writers.values() {
+        let ack = tokio::time::timeout(Duration::from_secs(5), writer.async_wait_for_acknowledgments());
+        tokio::select! { _ = ack => {}, _ = shutdown.requested() => break }
+    }
+    Ok(sent)
 }
