@@ -1,0 +1,5 @@
+//! action2motion (Guo et al.): datasets, the Lie-algebra conditional temporal VAE in tch,
+//! training, evaluation, and the motion-generator node.
+
+pub mod data;
+pub mod render;
