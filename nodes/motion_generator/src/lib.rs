@@ -2,4 +2,8 @@
 //! training, evaluation, and the motion-generator node.
 
 pub mod data;
+pub mod model;
+pub mod plot;
 pub mod render;
+pub mod sample;
+pub mod train;

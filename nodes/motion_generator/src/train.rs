@@ -1,0 +1,236 @@
+//! Training action2motion: random 60-frame windows of the training clips, teacher forcing chosen
+//! per sequence, per-joint L2 reconstruction + λ_kl·KL(q‖p) (annealed linearly) + λ_align·‖V − V̂‖
+//! for GLMI, Adam; a progress bar with the loss terms and ETA, periodic safetensors checkpoints
+//! with resume, a CSV log and a PNG plot of the loss curves.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use serde::{Deserialize, Serialize};
+use tch::nn::{self, OptimizerConfig};
+use tch::{Device, Kind, Tensor};
+
+use crate::data::labels::LabelSet;
+use crate::data::synthetic::Rng;
+use crate::data::Clip;
+use crate::model::{Action2Motion, ModelConfig, Variant};
+use a2v_kinematics::Skeleton;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TrainOptions {
+    pub variant: String,
+    pub labels: String,
+    pub iterations: usize,
+    pub batch: usize,
+    pub seed: u64,
+    pub lr: f64,
+    pub weight_decay: f64,
+    pub teacher_forcing: f64,
+    pub kl_start: f64,
+    pub kl_end: f64,
+    pub align: f64,
+    pub checkpoint_every: usize,
+    pub dataset: String,
+}
+
+impl TrainOptions {
+    /// The paper's settings, with iterations and batch chosen by the caller.
+    pub fn paper(variant: Variant, iterations: usize, batch: usize) -> Self {
+        TrainOptions {
+            variant: variant.name().into(),
+            labels: "coarse".into(),
+            iterations,
+            batch,
+            seed: 0,
+            lr: 2e-4,
+            weight_decay: 1e-5,
+            teacher_forcing: 0.6,
+            kl_start: 0.001,
+            kl_end: 0.01,
+            align: 10.0,
+            checkpoint_every: 250,
+            dataset: "synthetic".into(),
+        }
+    }
+
+    pub fn label_set(&self) -> LabelSet {
+        if self.labels == "fine" { LabelSet::Fine } else { LabelSet::Coarse }
+    }
+}
+
+/// Training windows, ready to batch: positions relative to each clip's first root.
+pub struct MotionSet {
+    clips: Vec<(Vec<f32>, usize, Vec<f32>, usize)>,
+    pub length: usize,
+}
+
+impl MotionSet {
+    pub fn new(clips: &[Clip], labels: LabelSet, length: usize) -> Self {
+        let skeleton = Skeleton::humanact12();
+        let clips = clips
+            .iter()
+            .map(|c| {
+                let flat: Vec<f32> = c.frames.iter().flatten().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+                let lengths = skeleton.bone_lengths(&c.frames[0]).into_iter().map(|l| l as f32).collect();
+                let label = if labels == LabelSet::Fine { c.fine } else { c.coarse };
+                (flat, c.frames.len(), lengths, label)
+            })
+            .collect();
+        MotionSet { clips, length }
+    }
+
+    pub fn len(&self) -> usize {
+        self.clips.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.clips.is_empty()
+    }
+
+    /// A batch of random windows: (poses [B, T, 72], bone lengths [B, 24], labels [B]). Each
+    /// window starts with its root at the origin; shorter clips repeat their last pose.
+    pub fn batch(&self, rng: &mut Rng, size: usize) -> (Tensor, Tensor, Tensor) {
+        let t = self.length;
+        let mut poses = Vec::with_capacity(size * t * 72);
+        let mut lengths = Vec::with_capacity(size * 24);
+        let mut labels = Vec::with_capacity(size);
+        for _ in 0..size {
+            let (flat, frames, bones, label) = &self.clips[(rng.next_u64() % self.clips.len() as u64) as usize];
+            let start = if *frames > t { (rng.next_u64() % (*frames - t + 1) as u64) as usize } else { 0 };
+            let origin = [flat[start * 72], flat[start * 72 + 1], flat[start * 72 + 2]];
+            for k in 0..t {
+                let f = (start + k).min(frames - 1);
+                poses.extend(flat[f * 72..(f + 1) * 72].iter().enumerate().map(|(i, v)| v - origin[i % 3]));
+            }
+            lengths.extend_from_slice(bones);
+            labels.push(*label as i64);
+        }
+        (
+            Tensor::from_slice(&poses).reshape([size as i64, t as i64, 72]),
+            Tensor::from_slice(&lengths).reshape([size as i64, 24]),
+            Tensor::from_slice(&labels),
+        )
+    }
+}
+
+/// The loss terms of one batch.
+pub struct Losses {
+    pub total: Tensor,
+    pub reconstruction: f64,
+    pub kl: f64,
+    pub align: f64,
+}
+
+/// Runs the model over a batch with teacher forcing, as in training.
+pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, labels: &Tensor, opts: &TrainOptions, kl_weight: f64) -> Losses {
+    let (b, t) = (poses.size()[0], poses.size()[1]);
+    let action = labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
+    let forced = Tensor::rand([b, 1], (Kind::Float, Device::Cpu)).lt(opts.teacher_forcing).to_kind(Kind::Float);
+    let mut state = model.initial_state(b, lengths);
+    let mut previous = Tensor::zeros([b, 72], (Kind::Float, Device::Cpu));
+    let (mut rec, mut kl, mut align) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
+    let mut previous_root = Tensor::zeros([b, 3], (Kind::Float, Device::Cpu));
+    for step in 0..t {
+        let real = poses.select(1, step);
+        let out = model.step(step as usize, &previous, Some(&real), &action, &mut state, None);
+        let diff = (&out.joints - &real).reshape([b, 24, 3]);
+        rec = rec + diff.pow_tensor_scalar(2).sum_dim_intlist(2, false, Kind::Float).mean(Kind::Float);
+        if let Some(k) = &out.kl {
+            kl = kl + k.mean(Kind::Float);
+        }
+        if let Some(v) = &out.velocity {
+            let root = real.narrow(1, 0, 3);
+            align = align + (v - (&root - &previous_root)).pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float).sqrt().mean(Kind::Float);
+            previous_root = root;
+        }
+        previous = &forced * &real + (1.0 - &forced) * out.joints.detach();
+    }
+    let steps = t as f64;
+    let (rec, kl, align) = (rec / steps, kl / steps, align / steps);
+    let total = &rec + &kl * kl_weight + &align * opts.align;
+    Losses { reconstruction: rec.double_value(&[]), kl: kl.double_value(&[]), align: align.double_value(&[]), total }
+}
+
+#[derive(Serialize, Deserialize)]
+struct CheckpointMeta {
+    iteration: usize,
+    options: TrainOptions,
+}
+
+/// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
+/// resuming from a checkpoint there if `resume`.
+pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool) -> Result<PathBuf> {
+    let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
+    std::fs::create_dir_all(out)?;
+    tch::manual_seed(opts.seed as i64);
+    let data = MotionSet::new(clips, opts.label_set(), 60);
+    let mut vs = nn::VarStore::new(Device::Cpu);
+    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, opts.label_set().count()));
+    let weights = out.join("model.safetensors");
+    let meta_path = out.join("train.json");
+    let mut start = 0;
+    if resume && weights.exists() {
+        vs.load(&weights).with_context(|| format!("cannot resume from {}", weights.display()))?;
+        let meta: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?)?;
+        start = meta.iteration;
+    } else if weights.exists() {
+        anyhow::bail!("{} already holds a checkpoint; pass --resume to continue it, or choose another --out", out.display());
+    }
+    let mut opt = nn::Adam { wd: opts.weight_decay, ..Default::default() }.build(&vs, opts.lr)?;
+    let mut rng = Rng::new(opts.seed.wrapping_add(start as u64));
+    let log_path = out.join("losses.csv");
+    let mut log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path)?;
+    if start == 0 {
+        use std::io::Write;
+        writeln!(log, "iteration,total,reconstruction,kl,align,kl_weight,seconds")?;
+    }
+    let bar = indicatif::ProgressBar::new(opts.iterations as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}").unwrap());
+    bar.set_position(start as u64);
+    let clock = Instant::now();
+    for it in start..opts.iterations {
+        let kl_weight = opts.kl_start + (opts.kl_end - opts.kl_start) * it as f64 / opts.iterations.max(1) as f64;
+        let (poses, lengths, labels) = data.batch(&mut rng, opts.batch);
+        let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, kl_weight);
+        opt.backward_step(&losses.total);
+        {
+            use std::io::Write;
+            writeln!(log, "{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.1}", it + 1, losses.total.double_value(&[]), losses.reconstruction, losses.kl, losses.align, kl_weight, clock.elapsed().as_secs_f64())?;
+        }
+        let message = format!("rec {:.4} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align);
+        if bar.is_hidden() && (it + 1) % 100 == 0 {
+            // No terminal (a log file, CI): a line every 100 iterations instead of the bar.
+            let rate = (it + 1 - start) as f64 / clock.elapsed().as_secs_f64();
+            eprintln!("{}/{} {:.2} it/s ETA {:.0} s {message}", it + 1, opts.iterations, rate, (opts.iterations - it - 1) as f64 / rate);
+        }
+        bar.set_message(message);
+        bar.inc(1);
+        if (it + 1) % opts.checkpoint_every == 0 || it + 1 == opts.iterations {
+            save(&vs, &weights, &meta_path, it + 1, &opts)?;
+            crate::plot::loss_curves(&log_path, &out.join("losses.png"))?;
+        }
+    }
+    bar.finish();
+    Ok(weights)
+}
+
+fn save(vs: &nn::VarStore, weights: &Path, meta: &Path, iteration: usize, opts: &TrainOptions) -> Result<()> {
+    // Write then rename, so a run killed mid-save keeps its previous checkpoint.
+    let tmp = weights.with_extension("tmp.safetensors");
+    vs.save(&tmp)?;
+    std::fs::rename(&tmp, weights)?;
+    std::fs::write(meta, serde_json::to_string_pretty(&CheckpointMeta { iteration, options: opts.clone() })?)?;
+    Ok(())
+}
+
+/// Loads a trained model from a checkpoint folder (or its model.safetensors).
+pub fn load(path: &Path) -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
+    let dir = if path.is_dir() { path.to_owned() } else { path.parent().unwrap_or(Path::new(".")).to_owned() };
+    let meta: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(dir.join("train.json")).with_context(|| format!("no train.json in {}", dir.display()))?)?;
+    let variant = Variant::parse(&meta.options.variant).map_err(anyhow::Error::msg)?;
+    let mut vs = nn::VarStore::new(Device::Cpu);
+    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.label_set().count()));
+    vs.load(dir.join("model.safetensors"))?;
+    Ok((model, vs, meta.options))
+}
