@@ -67,7 +67,7 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
-    /// Sample motions from a trained model: .npy (HumanAct12 layout) and a PNG strip each.
+    /// Sample motions from a trained model: .npy (HumanAct12 layout), .bvh and a PNG strip each.
     Generate {
         #[arg(long, default_value = "models/glmi_m")]
         model: PathBuf,
@@ -231,7 +231,7 @@ async fn run(cli: Cli) -> Result<()> {
         }
         Command::Bag { command } => bag(command, shutdown).await,
         Command::Generate { model, action, then, switch_at, length, seed, count, bone_scale, out } => {
-            use a2v_motion_generator::{data::humanact12, render, sample, train};
+            use a2v_motion_generator::{data::bvh, data::humanact12, render, sample, train};
             let (net, _vs, options) = train::load(&model)?;
             let labels = options.label_set();
             let first = labels.index_of(&action).map_err(anyhow::Error::msg)?;
@@ -251,6 +251,7 @@ async fn run(cli: Cli) -> Result<()> {
             for (i, m) in motions.iter().enumerate() {
                 let base = out.join(format!("{stem}_{seed}_{i}"));
                 humanact12::write_file(&base.with_extension("npy"), m)?;
+                std::fs::write(base.with_extension("bvh"), bvh::write(&skeleton, m, a2v_motion_generator::data::synthetic::FPS))?;
                 render::write_strip(&base.with_extension("png"), &skeleton, m, 6)?;
                 println!("{}", base.with_extension("npy").display());
             }

@@ -10,7 +10,7 @@ use tch::nn::{self, OptimizerConfig};
 
 fn small_set() -> MotionSet {
     // Two clips of each of three actions, short windows.
-    let clips: Vec<_> = synthetic::generate(synthetic::DEFAULT_SEED).into_iter().step_by(18).take(6).collect();
+    let clips: Vec<_> = [(7, 0), (7, 1), (21, 0), (21, 1), (16, 0), (16, 1)].iter().map(|&(f, s)| synthetic::one(synthetic::DEFAULT_SEED, f, s)).collect();
     MotionSet::new(&clips, LabelSet::Coarse, 12)
 }
 
@@ -49,7 +49,7 @@ fn outpainting_keeps_the_given_prefix() {
     tch::manual_seed(3);
     let vs = nn::VarStore::new(tch::Device::Cpu);
     let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, 12));
-    let clip = &synthetic::generate(synthetic::DEFAULT_SEED)[40];
+    let clip = &synthetic::one(synthetic::DEFAULT_SEED, 1, 4);
     let prefix: Vec<_> = clip.frames[..5].to_vec();
     let request = Request { prefix: prefix.clone(), ..Request::action(1, 12, Skeleton::humanact12().rest_lengths.clone()) };
     for motion in sample::generate(&model, &request, 2) {
@@ -71,7 +71,7 @@ fn training_fits_a_repeated_batch() {
     let mut opt = nn::Adam::default().build(&vs, 2e-3).unwrap();
     let first = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001).reconstruction;
     let mut last = first;
-    for _ in 0..60 {
+    for _ in 0..40 {
         let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001);
         opt.backward_step(&losses.total);
         last = losses.reconstruction;

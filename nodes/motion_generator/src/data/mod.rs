@@ -1,6 +1,7 @@
 //! Motion data: the HumanAct12 and CMU BVH loaders, the bundled synthetic action dataset, and
 //! the labels they share.
 
+pub mod bvh;
 pub mod humanact12;
 pub mod labels;
 pub mod npy;

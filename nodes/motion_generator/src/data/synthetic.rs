@@ -46,15 +46,13 @@ impl Rng {
 
 /// The whole dataset for a seed, clips ordered by action then sample.
 pub fn generate(seed: u64) -> Vec<Clip> {
-    let skeleton = Skeleton::humanact12();
-    let mut clips = Vec::with_capacity(FINE.len() * CLIPS_PER_ACTION);
-    for fine in 0..FINE.len() {
-        for sample in 0..CLIPS_PER_ACTION {
-            let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add((fine * 1000 + sample) as u64));
-            clips.push(clip(&skeleton, fine, sample, &mut rng));
-        }
-    }
-    clips
+    (0..FINE.len()).flat_map(|fine| (0..CLIPS_PER_ACTION).map(move |sample| one(seed, fine, sample))).collect()
+}
+
+/// One clip of the dataset: sample `sample` of fine action `fine`, as [`generate`] makes it.
+pub fn one(seed: u64, fine: usize, sample: usize) -> Clip {
+    let mut rng = Rng::new(seed.wrapping_mul(1_000_003).wrapping_add((fine * 1000 + sample) as u64));
+    clip(&Skeleton::humanact12(), fine, sample, &mut rng)
 }
 
 /// The fixed split: every fifth sample of each action is held out for testing.
@@ -465,10 +463,8 @@ mod tests {
         assert_eq!(a.len(), 34 * 36);
         let frames: usize = a.iter().map(|c| c.frames.len()).sum();
         assert!((60_000..120_000).contains(&frames), "{frames} poses");
-        let skeleton = Skeleton::humanact12();
-        let again = |seed: u64| clip(&skeleton, 2, 28, &mut Rng::new(seed.wrapping_mul(1_000_003).wrapping_add(2028)));
-        assert_eq!(again(DEFAULT_SEED), a[2 * 36 + 28]);
-        assert_ne!(again(DEFAULT_SEED + 1), a[2 * 36 + 28]);
+        assert_eq!(one(DEFAULT_SEED, 2, 28), a[2 * 36 + 28]);
+        assert_ne!(one(DEFAULT_SEED + 1, 2, 28), a[2 * 36 + 28]);
         assert_eq!(a.iter().enumerate().filter(|(i, _)| is_test(*i)).count(), 34 * 36 / 5);
     }
 
