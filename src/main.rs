@@ -116,6 +116,13 @@ enum BenchCommand {
         #[arg(long, default_value_t = 600)]
         frames: usize,
     },
+    /// Sampling speed: one 60-frame motion (batch 1) and 3000 motions in one batch.
+    Generate {
+        #[arg(long, default_value = "models/glmi_m")]
+        model: PathBuf,
+        #[arg(long, default_value_t = 3000)]
+        batch: usize,
+    },
     /// CDR encode/decode of a 1024×1024 rgb8 image.
     Cdr {
         #[arg(long, default_value_t = 50)]
@@ -286,6 +293,26 @@ async fn run(cli: Cli) -> Result<()> {
             BenchCommand::Bag { dir, frames } => {
                 std::fs::create_dir_all(&dir)?;
                 print!("{}", bench::bag(&dir, frames)?);
+                Ok(())
+            }
+            BenchCommand::Generate { model, batch } => {
+                let (net, _vs, _) = a2v_motion_generator::train::load(&model)?;
+                tch::set_num_threads(2);
+                let bones = a2v_kinematics::Skeleton::humanact12().rest_lengths;
+                let request = a2v_motion_generator::sample::Request::action(1, 60, bones);
+                let time = |count: usize, runs: usize| {
+                    a2v_motion_generator::sample::generate(&net, &request, count);
+                    let start = std::time::Instant::now();
+                    for _ in 0..runs {
+                        a2v_motion_generator::sample::generate(&net, &request, count);
+                    }
+                    start.elapsed().as_secs_f64() / runs as f64
+                };
+                let one = time(1, 20);
+                let many = time(batch, 2);
+                println!("| motions | seconds | motions/s |\n|---|---|---|");
+                println!("| 1 × 60 frames | {one:.4} | {:.1} |", 1.0 / one);
+                println!("| {batch} × 60 frames, one batch | {many:.2} | {:.0} |", batch as f64 / many);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {

@@ -16,6 +16,7 @@ fn small_set() -> MotionSet {
 
 #[test]
 fn every_variant_generates_motions_of_the_requested_shape() {
+    tch::set_num_threads(1);
     tch::manual_seed(1);
     for variant in Variant::ALL {
         let vs = nn::VarStore::new(tch::Device::Cpu);
@@ -29,6 +30,7 @@ fn every_variant_generates_motions_of_the_requested_shape() {
 
 #[test]
 fn lie_decoders_keep_the_bone_lengths_they_are_given() {
+    tch::set_num_threads(1);
     tch::manual_seed(2);
     let skeleton = Skeleton::humanact12();
     let bones: Vec<f64> = skeleton.rest_lengths.iter().map(|l| l * 1.3).collect();
@@ -46,6 +48,7 @@ fn lie_decoders_keep_the_bone_lengths_they_are_given() {
 
 #[test]
 fn outpainting_keeps_the_given_prefix() {
+    tch::set_num_threads(1);
     tch::manual_seed(3);
     let vs = nn::VarStore::new(tch::Device::Cpu);
     let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, 12));
@@ -61,6 +64,7 @@ fn outpainting_keeps_the_given_prefix() {
 
 #[test]
 fn training_fits_a_repeated_batch() {
+    tch::set_num_threads(1);
     tch::manual_seed(4);
     let data = small_set();
     let mut rng = synthetic::Rng::new(9);
