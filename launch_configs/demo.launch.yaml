@@ -15,7 +15,8 @@ launch:
     param:
     - {name: bag, value: $(var bag)}
     - {name: rate, value: $(var rate)}
-    - {name: delay, value: 1.5}
+    - {name: wait_for_subscribers, value: 10.0}
+    - {name: delay, value: 0.5}
 
 - node:
     pkg: a2v
@@ -24,4 +25,4 @@ launch:
     param:
     - {name: output, value: $(var output)}
     - {name: topics, value: [/joint_states, /tf, /rosout]}
-    - {name: duration, value: 6.0}
+    - {name: duration, value: 10.0}

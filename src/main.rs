@@ -168,9 +168,12 @@ enum BagCommand {
         looped: bool,
         #[arg(long, num_args = 1..)]
         topics: Vec<String>,
-        /// Seconds to wait for subscribers to match before playing.
+        /// Seconds to wait before playing.
         #[arg(long, default_value_t = 0.5)]
         delay: f64,
+        /// First wait up to this many seconds until every topic has a subscriber.
+        #[arg(long)]
+        wait_for_subscribers: Option<f64>,
     },
     /// Rebuild metadata.yaml and the summaries of files cut off mid-recording.
     Reindex { bag: PathBuf },
@@ -375,9 +378,16 @@ async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
             print!("{}", info::info(&bag)?);
             Ok(())
         }
-        BagCommand::Play { bag, rate, looped, topics, delay } => {
+        BagCommand::Play { bag, rate, looped, topics, delay, wait_for_subscribers } => {
             let context = a2v_graph::context_from_env()?;
-            let options = play::PlayOptions { bag, rate, looped, topics, delay: Duration::from_secs_f64(delay.max(0.0)) };
+            let options = play::PlayOptions {
+                bag,
+                rate,
+                looped,
+                topics,
+                delay: Duration::from_secs_f64(delay.max(0.0)),
+                wait_for_subscribers: wait_for_subscribers.map(|s| Duration::from_secs_f64(s.max(0.0))),
+            };
             let sent = play::play(&context, options, shutdown, log).await?;
             log(format!("played {sent} messages"));
             Ok(())

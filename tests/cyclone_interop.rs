@@ -123,13 +123,13 @@ async fn bag_written_by_rosbags_plays_to_a_cyclone_subscriber() {
 
     let (child, out) = cyclone_subscriber(domain, &[("/joint_states", JointState::TYPE_NAME), ("/tf", TFMessage::TYPE_NAME)], n as usize);
     let start = std::time::Instant::now();
-    let player = a2v(domain).args(["bag", "play"]).arg(&bag).args(["--rate", "2", "--delay", "2"]).output().unwrap();
+    let player = a2v(domain).args(["bag", "play"]).arg(&bag).args(["--rate", "2", "--wait-for-subscribers", "10", "--delay", "0.5"]).output().unwrap();
     let elapsed = start.elapsed();
     assert!(player.status.success(), "bag play failed: {}", String::from_utf8_lossy(&player.stderr));
     let lines = tokio::task::spawn_blocking(move || received(out, child)).await.unwrap();
     let js: Vec<_> = lines.iter().filter(|l| l["topic"] == "/joint_states").map(|l| l["value"].clone()).collect();
     assert_eq!(js, (0..n).map(|i| serde_json::to_value(joint_state(i)).unwrap()).collect::<Vec<_>>());
     assert_eq!(lines.iter().filter(|l| l["topic"] == "/tf").count(), n as usize);
-    // 11 intervals of 50 ms at rate 2 take 275 ms of playback after the 2 s delay.
-    assert!(elapsed >= Duration::from_millis(2000 + 275), "played faster than the bag's timing allows: {elapsed:?}");
+    // 11 intervals of 50 ms at rate 2 take 275 ms of playback after the 0.5 s delay.
+    assert!(elapsed >= Duration::from_millis(500 + 275), "played faster than the bag's timing allows: {elapsed:?}");
 }

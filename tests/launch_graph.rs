@@ -40,7 +40,8 @@ fn demo_records_the_sample_bag(domain: u16, extra: &[&str]) {
         let expected = values_on(&sample, topic);
         let got = values_on(&recorded, topic);
         assert_eq!(expected.len(), 60);
-        assert_eq!(got.len(), expected.len(), "{topic}: recorded {} of the {} messages played", got.len(), expected.len());
+        let missing: Vec<usize> = (0..expected.len()).filter(|i| !got.contains(&expected[*i])).collect();
+        assert_eq!(got.len(), expected.len(), "{topic}: recorded {} of the {} messages played; missing {missing:?}", got.len(), expected.len());
         assert!(got == expected, "{topic} recorded differs from the bag played");
     }
     assert!(recorded.iter().any(|m| m["topic"] == "/rosout"), "the nodes' logs reach /rosout");
@@ -67,7 +68,7 @@ fn sigint_closes_the_bag_cleanly() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--delay", "1.5", "--topics", "/joint_states"]).output().unwrap();
+    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--wait-for-subscribers", "10", "--delay", "0.3", "--topics", "/joint_states"]).output().unwrap();
     assert!(player.status.success());
     std::thread::sleep(Duration::from_millis(300));
     let pid = child.id().to_string();
@@ -104,7 +105,7 @@ fn sigint_to_the_launcher_reaches_every_node_process() {
     )
     .unwrap();
     let launcher = a2v(domain).args(["launch", "--processes"]).arg(&launch_file).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--delay", "2", "--topics", "/joint_states"]).output().unwrap();
+    let player = a2v(domain).args(["bag", "play"]).arg(repo("bags/sample_walk")).args(["--wait-for-subscribers", "10", "--delay", "0.3", "--topics", "/joint_states"]).output().unwrap();
     assert!(player.status.success());
     std::thread::sleep(Duration::from_millis(300));
     assert!(std::process::Command::new("kill").args(["-INT", &launcher.id().to_string()]).status().unwrap().success());

@@ -29,7 +29,8 @@ pub fn player_params() -> Vec<ParamSpec> {
         ParamSpec::new("rate", 1.0, "playback speed factor"),
         ParamSpec::new("loop", false, "start again at the end"),
         ParamSpec::new("topics", Vec::<String>::new(), "topics to play; empty plays all"),
-        ParamSpec::new("delay", 0.5, "seconds to wait for subscribers before the first message"),
+        ParamSpec::new("delay", 0.5, "seconds to wait before the first message"),
+        ParamSpec::new("wait_for_subscribers", 0.0, "first wait up to this many seconds for a subscriber on every topic; 0 does not wait"),
     ]
 }
 
@@ -79,6 +80,7 @@ pub async fn run_player(node: Node) -> Result<()> {
         looped: p.bool("loop"),
         topics: p.strings("topics").to_vec(),
         delay: Duration::from_secs_f64(p.f64("delay").max(0.0)),
+        wait_for_subscribers: (p.f64("wait_for_subscribers") > 0.0).then(|| Duration::from_secs_f64(p.f64("wait_for_subscribers"))),
     };
     let sent = play(node.context(), options, node.shutdown().clone(), |m| node.info(m)).await?;
     node.info(format!("played {sent} messages"));

@@ -23,6 +23,8 @@ pub struct PlayOptions {
     pub topics: Vec<String>,
     /// Wait this long after creating the publishers, so subscribers can match first.
     pub delay: Duration,
+    /// Before that, wait up to this long until every topic has a matched subscriber.
+    pub wait_for_subscribers: Option<Duration>,
 }
 
 /// Plays the bag (once, or until shutdown with `looped`); returns the number of messages sent.
@@ -72,6 +74,21 @@ pub async fn play(context: &Context, options: PlayOptions, shutdown: Shutdown, l
         let writer = publisher.create_datawriter_no_key::<RawCdr, RawAdapter>(&topic, Some(QosPolicies::from(&qos)))?;
         writers.insert(name.clone(), writer);
     }
+    if let Some(limit) = options.wait_for_subscribers {
+        // A volatile subscriber only gets what is sent after it matched: wait for one per topic.
+        let deadline = tokio::time::Instant::now() + limit;
+        let unheard = || {
+            let readers = participant.discovered_readers();
+            writers.keys().any(|topic| !readers.iter().any(|r| r.subscription_topic_data.topic_name().strip_prefix("rt") == Some(topic.as_str())))
+        };
+        while unheard() {
+            if tokio::time::Instant::now() > deadline {
+                log(format!("not every topic has a subscriber after {limit:?}; playing anyway"));
+                break;
+            }
+            tokio::select! { _ = tokio::time::sleep(Duration::from_millis(20)) => {}, _ = shutdown.requested() => return Ok(0) }
+        }
+    }
     log(format!("playing {} messages on {} topics at rate {}", messages.len(), writers.len(), options.rate));
     tokio::select! { _ = tokio::time::sleep(options.delay) => {}, _ = shutdown.requested() => return Ok(0) }
 
@@ -100,5 +117,8 @@ pub async fn play(context: &Context, options: PlayOptions, shutdown: Shutdown, l
         let ack = tokio::time::timeout(Duration::from_secs(5), writer.async_wait_for_acknowledgments());
         tokio::select! { _ = ack => {}, _ = shutdown.requested() => break }
     }
+    // An acknowledged sample can still be lost if its writer vanishes before the subscriber's
+    // application has taken it (seen with RustDDS peers): linger a moment before leaving.
+    tokio::select! { _ = tokio::time::sleep(Duration::from_millis(500)) => {}, _ = shutdown.requested() => {} }
     Ok(sent)
 }
