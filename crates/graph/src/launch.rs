@@ -2,7 +2,7 @@
 //! launcher that runs their nodes in this process or each as its own `a2v run` process.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{bail, Context as _, Result};
@@ -179,6 +179,8 @@ fn load_into(path: &Path, given: &BTreeMap<String, String>, out: &mut Vec<Launch
                     Some("true") | Some("True") => true,
                     Some(other) => bail!("{}: respawn must be true or false, got {other:?}", here("respawn")),
                 };
+                // `output` (screen/log) and `args` (extra command-line arguments) are accepted for
+                // compatibility with ros2 launch files; a2v nodes log to stderr and take none.
                 let _ = (n.output, n.args);
                 out.push(LaunchNode {
                     exec: sub(&n.exec)?,
@@ -372,14 +374,11 @@ pub fn find_kind<'a>(kinds: &'a [NodeKind], exec: &str) -> Result<&'a NodeKind> 
     })
 }
 
-pub fn default_launch_dir() -> PathBuf {
-    PathBuf::from("launch_configs")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::ParameterValue as P;
+    use std::path::PathBuf;
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
         std::fs::create_dir_all(dir).unwrap();
