@@ -44,14 +44,8 @@ pub fn generate(model: &Action2Motion, request: &Request, count: usize) -> Vec<V
         let given = request.prefix.get(t).map(|p| Tensor::from_slice(&flat(p)).reshape([1, 72]).repeat([b, 1]));
         let z = if t == 0 { request.first_latent.as_ref() } else { None };
         let out = model.step(t, &previous, given.as_ref(), &onehot, &mut state, z);
-        let pose = match given {
-            Some(real) => {
-                // Outpainting: keep the given pose, and integrate the root from it onwards.
-                model.decoder.set_root(&mut state.decoder, &real);
-                real
-            }
-            None => out.joints,
-        };
+        // Outpainting keeps the given poses; the next step starts from them.
+        let pose = given.unwrap_or(out.joints);
         previous = pose.shallow_clone();
         frames.push(pose);
     }

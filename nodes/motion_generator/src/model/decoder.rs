@@ -5,8 +5,9 @@
 //! - w/ Lie: root position and Lie parameters (tanh → Linear → tanh·π), joints by forward
 //!   kinematics with the clip's bone lengths;
 //! - GLMI-M / GLMI-R: Lie parameters give the local pose (root at the origin); the root's
-//!   displacement is inferred from the previous and the current local pose and h_o, by an MLP
-//!   (M) or a GRU (R), and integrated.
+//!   displacement is inferred from the previous pose (the one fed back as input: real under
+//!   teacher forcing, generated otherwise), the current local pose and h_o, by an MLP (M) or a
+//!   GRU (R), and added to the previous pose's root.
 
 use a2v_kinematics::{torch as tfk, Skeleton};
 use tch::nn::{self, Module, RNN};
@@ -21,8 +22,6 @@ pub struct Decoded {
 
 pub struct DecoderState {
     lengths: Tensor,
-    root: Tensor,
-    previous_local: Tensor,
     velocity_rnn: Option<nn::GRUState>,
 }
 
@@ -67,20 +66,7 @@ impl PoseDecoder {
 
     /// `lengths`: bone lengths `[B, J]` the Lie decoders place the bones with.
     pub fn initial_state(&self, batch: i64, lengths: &Tensor) -> DecoderState {
-        let zeros = |n: i64| Tensor::zeros([batch, n], (tch::Kind::Float, lengths.device()));
-        DecoderState {
-            lengths: lengths.shallow_clone(),
-            root: zeros(3),
-            previous_local: Tensor::zeros([batch, self.joints, 3], (tch::Kind::Float, lengths.device())),
-            velocity_rnn: self.velocity_rnn.as_ref().map(|(g, _)| g.zero_state(batch)),
-        }
-    }
-
-    /// Overrides the integrated root (outpainting starts from a given pose).
-    pub fn set_root(&self, state: &mut DecoderState, joints: &Tensor) {
-        let j = joints.reshape([-1, self.joints, 3]);
-        state.root = j.select(1, 0);
-        state.previous_local = &j - state.root.unsqueeze(1);
+        DecoderState { lengths: lengths.shallow_clone(), velocity_rnn: self.velocity_rnn.as_ref().map(|(g, _)| g.zero_state(batch)) }
     }
 
     fn lie_params(&self, h: &Tensor) -> Tensor {
@@ -90,7 +76,8 @@ impl PoseDecoder {
         Tensor::cat(&[Tensor::zeros([batch, 1, 3], (raw.kind(), raw.device())), raw.reshape([batch, self.joints - 1, 3])], 1)
     }
 
-    pub fn decode(&self, h: &Tensor, state: &mut DecoderState) -> Decoded {
+    /// `previous`: the pose `[B, 72]` fed back as this step's input.
+    pub fn decode(&self, h: &Tensor, previous: &Tensor, state: &mut DecoderState) -> Decoded {
         let batch = h.size()[0];
         match self.variant {
             Variant::Plain | Variant::CondGru => Decoded { joints: self.plain.as_ref().unwrap().forward(h), velocity: None },
@@ -103,7 +90,10 @@ impl PoseDecoder {
                 let zero_root = Tensor::zeros([batch, 3], (h.kind(), h.device()));
                 let local = tfk::forward(&self.skeleton, &self.lie_params(h), &state.lengths, &zero_root);
                 let h_o = self.h_o.as_ref().unwrap().forward(h);
-                let input = Tensor::cat(&[local.reshape([batch, -1]), state.previous_local.reshape([batch, -1]), h_o], 1);
+                let previous = previous.reshape([batch, self.joints, 3]);
+                let previous_root = previous.select(1, 0);
+                let previous_local = &previous - previous_root.unsqueeze(1);
+                let input = Tensor::cat(&[local.reshape([batch, -1]), previous_local.reshape([batch, -1]), h_o], 1);
                 let velocity = match (&self.velocity_mlp, &self.velocity_rnn) {
                     (Some(mlp), _) => mlp.forward(&input),
                     (_, Some((gru, out))) => {
@@ -114,9 +104,7 @@ impl PoseDecoder {
                     }
                     _ => unreachable!(),
                 };
-                state.root = &state.root + &velocity;
-                state.previous_local = local.shallow_clone();
-                let joints = local + state.root.unsqueeze(1);
+                let joints = local + (previous_root + &velocity).unsqueeze(1);
                 Decoded { joints: joints.reshape([batch, -1]), velocity: Some(velocity) }
             }
         }

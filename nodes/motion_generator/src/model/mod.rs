@@ -180,7 +180,7 @@ impl Action2Motion {
         };
         let z = z_override.map(Tensor::shallow_clone).unwrap_or(z);
         state.generator = self.generator.step(&self.gen_embed.forward(&Tensor::cat(&[&prior_in, &z], 1)), &state.generator);
-        let Decoded { joints, velocity } = self.decoder.decode(&top(&state.generator), &mut state.decoder);
+        let Decoded { joints, velocity } = self.decoder.decode(&top(&state.generator), previous, &mut state.decoder);
         Step { joints, velocity, kl }
     }
 }
