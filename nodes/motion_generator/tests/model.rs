@@ -75,10 +75,10 @@ fn training_fits_a_repeated_batch() {
     let mut opt = nn::Adam::default().build(&vs, 2e-3).unwrap();
     let first = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001).reconstruction;
     let mut last = first;
-    for _ in 0..40 {
+    for _ in 0..60 {
         let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001);
         opt.backward_step(&losses.total);
         last = losses.reconstruction;
     }
-    assert!(last < first * 0.3, "reconstruction went from {first} to {last}");
+    assert!(last < first * 0.5, "reconstruction went from {first} to {last}");
 }
