@@ -11,31 +11,6 @@ use common::*;
 
 const COUNT: u32 = 20;
 
-/// Publishes COUNT messages on each of three topics once the recorder has matched all three.
-async fn publish_all(domain: u16, period: Duration, count: u32) {
-    let context = context(domain);
-    let mut node = node(&context, "bag_source");
-    let js = node.publisher::<a2v_msgs::sensor_msgs::JointState>("/joint_states", qos::reliable()).unwrap();
-    let tf_pub = node.publisher::<a2v_msgs::tf2_msgs::TFMessage>("/tf", qos::reliable()).unwrap();
-    let img = node.publisher::<a2v_msgs::sensor_msgs::Image>("/camera/front/image_raw", qos::reliable()).unwrap();
-    tokio::time::timeout(Duration::from_secs(20), async {
-        js.wait_for_subscription(node.ros()).await;
-        tf_pub.wait_for_subscription(node.ros()).await;
-        img.wait_for_subscription(node.ros()).await;
-    })
-    .await
-    .expect("the recorder subscribes to all three topics");
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    for i in 0..count {
-        js.async_publish(joint_state(i)).await.unwrap();
-        tf_pub.async_publish(tf(i)).await.unwrap();
-        img.async_publish(image(i, 64)).await.unwrap();
-        tokio::time::sleep(period).await;
-    }
-    // Let reliable retransmissions finish before the writers go away.
-    tokio::time::sleep(Duration::from_millis(500)).await;
-}
-
 fn read_with_peers(bag: &std::path::Path) -> Vec<serde_json::Value> {
     let out = std::process::Command::new(python()).arg(interop_script("read_bag.py")).arg(bag).output().unwrap();
     assert!(out.status.success(), "rosbags/mcap could not read the bag: {}", String::from_utf8_lossy(&out.stderr));
@@ -84,7 +59,7 @@ async fn recorded_bag_opens_in_rosbags_and_mcap_with_every_message() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    publish_all(domain, Duration::from_millis(10), COUNT).await;
+    publish_frames(domain, Duration::from_millis(10), COUNT, 64).await;
     let out = wait_output(recorder, Duration::from_secs(20));
     assert!(out.status.success(), "recorder failed: {}", String::from_utf8_lossy(&out.stderr));
 
@@ -109,7 +84,7 @@ async fn recording_killed_with_sigkill_reads_after_reindex() {
         .spawn()
         .unwrap();
     // About 3 s of traffic: the recorder flushes a complete chunk every second.
-    publish_all(domain, Duration::from_millis(20), 150).await;
+    publish_frames(domain, Duration::from_millis(20), 150, 64).await;
     recorder.kill().unwrap(); // SIGKILL: no chance to finish the file
     recorder.wait().unwrap();
 

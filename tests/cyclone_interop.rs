@@ -50,25 +50,7 @@ async fn cyclone_receives_joint_states_tf_and_images_we_publish() {
         &[("/joint_states", JointState::TYPE_NAME), ("/tf", TFMessage::TYPE_NAME), ("/camera/front/image_raw", Image::TYPE_NAME)],
         n,
     );
-    let context = context(domain);
-    let mut node = node(&context, "talker");
-    let js = node.publisher::<JointState>("/joint_states", qos::reliable()).unwrap();
-    let tf_pub = node.publisher::<TFMessage>("tf", qos::reliable()).unwrap();
-    let img = node.publisher::<Image>("/camera/front/image_raw", qos::reliable()).unwrap();
-    tokio::time::timeout(Duration::from_secs(20), async {
-        js.wait_for_subscription(node.ros()).await;
-        tf_pub.wait_for_subscription(node.ros()).await;
-        img.wait_for_subscription(node.ros()).await;
-    })
-    .await
-    .expect("Cyclone's readers match ours");
-    tokio::time::sleep(Duration::from_millis(300)).await;
-    for i in 0..n as u32 {
-        js.async_publish(joint_state(i)).await.unwrap();
-        tf_pub.async_publish(tf(i)).await.unwrap();
-        img.async_publish(image(i, 512)).await.unwrap();
-        tokio::time::sleep(Duration::from_millis(33)).await;
-    }
+    publish_frames(domain, Duration::from_millis(33), n as u32, 512).await;
     let lines = tokio::task::spawn_blocking(move || received(out, child)).await.unwrap();
     let on = |topic: &str| lines.iter().filter(|l| l["topic"] == topic).map(|l| l["value"].clone()).collect::<Vec<_>>();
     let expected_js: Vec<_> = (0..n as u32).map(|i| serde_json::to_value(joint_state(i)).unwrap()).collect();

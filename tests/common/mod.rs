@@ -108,3 +108,30 @@ pub fn image(i: u32, size: u32) -> Image {
         data: (0..size * size * 3).map(|k| ((k / 3 + i * 31 + (k % 3) * 85) % 256) as u8).collect(),
     }
 }
+
+/// Publishes `count` frames of joint states, /tf and `image_size`² images from our runtime once a
+/// subscriber has matched each of the three topics, one frame every `period`.
+pub async fn publish_frames(domain_id: u16, period: Duration, count: u32, image_size: u32) {
+    use a2v_graph::qos;
+    let context = context(domain_id);
+    let mut node = node(&context, "talker");
+    let js = node.publisher::<JointState>("/joint_states", qos::reliable()).unwrap();
+    let tf_pub = node.publisher::<TFMessage>("tf", qos::reliable()).unwrap();
+    let img = node.publisher::<Image>("/camera/front/image_raw", qos::reliable()).unwrap();
+    tokio::time::timeout(Duration::from_secs(20), async {
+        js.wait_for_subscription(node.ros()).await;
+        tf_pub.wait_for_subscription(node.ros()).await;
+        img.wait_for_subscription(node.ros()).await;
+    })
+    .await
+    .expect("a subscriber matches all three topics");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    for i in 0..count {
+        js.async_publish(joint_state(i)).await.unwrap();
+        tf_pub.async_publish(tf(i)).await.unwrap();
+        img.async_publish(image(i, image_size)).await.unwrap();
+        tokio::time::sleep(period).await;
+    }
+    // Let reliable retransmissions finish before the writers go away.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+}
