@@ -1,22 +1,17 @@
 # The demo graph, on embedded defaults: `a2v launch launch_configs/demo.launch.yaml`.
 #
-# Until the motion generator, avatar and renderer nodes land (issues 3-5), the graph replays the
-# sample walk in bags/sample_walk (written by rosbags, see bags/README.md) through the player and
-# records every topic it carries, /rosout included, into a new rosbag2 MCAP bag.
+# One motion generator per HumanAct12 action (the shipped GLMI-M, built into the binary) streams
+# joint states, tf and URDFs side by side; the recorder writes every topic of the graph, /rosout
+# included, into a new rosbag2 MCAP bag. The avatar and renderer join in issues 4 and 5.
 launch:
-- arg: {name: bag, default: bags/sample_walk, description: "bag to replay"}
 - arg: {name: output, default: out/demo_bag, description: "bag folder to record into; must not exist"}
-- arg: {name: rate, default: "1.0", description: "playback speed"}
+- arg: {name: duration, default: "10.0", description: "seconds to record"}
+- arg: {name: seed, default: "0", description: "seed of each generator's first clip"}
 
-- node:
-    pkg: a2v
-    exec: player
-    name: player
-    param:
-    - {name: bag, value: $(var bag)}
-    - {name: rate, value: $(var rate)}
-    - {name: wait_for_subscribers, value: 10.0}
-    - {name: delay, value: 0.5}
+- include:
+    file: motion_generators.launch.yaml
+    arg:
+    - {name: seed, value: $(var seed)}
 
 - node:
     pkg: a2v
@@ -24,5 +19,5 @@ launch:
     name: recorder
     param:
     - {name: output, value: $(var output)}
-    - {name: topics, value: [/joint_states, /tf, /rosout]}
-    - {name: duration, value: 10.0}
+    - {name: topics, value: []}
+    - {name: duration, value: $(var duration)}

@@ -11,10 +11,15 @@ use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod motion;
 
 #[derive(Parser)]
 #[command(name = "a2v", version, about = "action2video as a ROS 2 node graph")]
 struct Cli {
+    /// CPU threads for libtorch. Use 1 per job when running two torch jobs at once: libtorch's
+    /// OpenMP workers spin, and two jobs of 2 threads on 2 cores run many times slower than one.
+    #[arg(long, global = true, default_value_t = 2)]
+    threads: i32,
     #[command(subcommand)]
     command: Command,
 }
@@ -46,51 +51,14 @@ enum Command {
     /// Show what this build links and how it discovers peers.
     Doctor,
     /// Train action2motion on the synthetic dataset (default) or a HumanAct12 folder.
-    Train {
-        /// Decoder variant: plain, lie, glmi_m, glmi_r, or the cond_gru baseline.
-        #[arg(long, default_value = "glmi_m")]
-        variant: String,
-        #[arg(long, default_value_t = 3000)]
-        iterations: usize,
-        #[arg(long, default_value_t = 128)]
-        batch: usize,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// coarse (12 actions) or fine (34).
-        #[arg(long, default_value = "coarse")]
-        labels: String,
-        /// `synthetic`, or a folder of HumanAct12 .npy clips.
-        #[arg(long, default_value = "synthetic")]
-        dataset: String,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        resume: bool,
-    },
-    /// Sample motions from a trained model: .npy (HumanAct12 layout), .bvh and a PNG strip each.
-    Generate {
-        #[arg(long, default_value = "models/glmi_m")]
-        model: PathBuf,
-        #[arg(long, default_value = "walk")]
-        action: String,
-        /// Switch to this action mid-way (the paper's action transition).
-        #[arg(long)]
-        then: Option<String>,
-        /// Frame at which `--then` takes over (default: half-way).
-        #[arg(long)]
-        switch_at: Option<usize>,
-        #[arg(long, default_value_t = 60)]
-        length: usize,
-        #[arg(long, default_value_t = 0)]
-        seed: i64,
-        #[arg(long, default_value_t = 1)]
-        count: usize,
-        /// Multiplies every bone length (body scale).
-        #[arg(long, default_value_t = 1.0)]
-        bone_scale: f64,
-        #[arg(long, default_value = "out/generated")]
-        out: PathBuf,
-    },
+    Train(motion::TrainArgs),
+    /// Train the GRU action classifier that `a2v eval` extracts its features with.
+    TrainClassifier(motion::TrainClassifierArgs),
+    /// Sample motions from a trained model: .npy (HumanAct12 layout), .bvh and a PNG strip each;
+    /// with action transition, outpainting, latent interpolation and body scale.
+    Generate(motion::GenerateArgs),
+    /// The paper's evaluation: FID, accuracy, diversity, multimodality (and foot skating), as a table.
+    Eval(motion::EvalArgs),
     /// Measure the figures of docs/BENCHMARKS.md on this machine.
     Bench {
         #[command(subcommand)]
@@ -182,6 +150,7 @@ enum BagCommand {
 fn kinds() -> Vec<NodeKind> {
     vec![
         NodeKind { exec: "recorder", description: "records topics to a rosbag2 MCAP bag", params: recorder::recorder_params, run: |n| Box::pin(recorder::run_recorder(n)) },
+        NodeKind { exec: "motion_generator", description: "streams generated motions as joint states and tf", params: a2v_motion_generator::node::params, run: |n| Box::pin(a2v_motion_generator::node::run(n)) },
         NodeKind { exec: "player", description: "plays a rosbag2 MCAP bag", params: recorder::player_params, run: |n| Box::pin(recorder::run_player(n)) },
     ]
 }
@@ -201,6 +170,7 @@ async fn run(cli: Cli) -> Result<()> {
     let shutdown = Shutdown::new();
     shutdown.on_signals()?;
     let kinds = kinds();
+    tch::set_num_threads(cli.threads);
     match cli.command {
         Command::Run { node, args } => {
             let kind = launch::find_kind(&kinds, &node)?;
@@ -240,51 +210,10 @@ async fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Bag { command } => bag(command, shutdown).await,
-        Command::Generate { model, action, then, switch_at, length, seed, count, bone_scale, out } => {
-            use a2v_motion_generator::{data::bvh, data::humanact12, render, sample, train};
-            let (net, _vs, options) = train::load(&model)?;
-            let labels = options.label_set();
-            let first = labels.index_of(&action).map_err(anyhow::Error::msg)?;
-            let mut actions = vec![first; length];
-            if let Some(next) = &then {
-                let second = labels.index_of(next).map_err(anyhow::Error::msg)?;
-                for a in actions.iter_mut().skip(switch_at.unwrap_or(length / 2)) {
-                    *a = second;
-                }
-            }
-            let skeleton = a2v_kinematics::Skeleton::humanact12();
-            let bones = skeleton.rest_lengths.iter().map(|l| l * bone_scale).collect();
-            tch::manual_seed(seed);
-            let motions = sample::generate(&net, &sample::Request { actions, bone_lengths: bones, prefix: vec![], first_latent: None }, count);
-            std::fs::create_dir_all(&out)?;
-            let stem = then.as_ref().map(|t| format!("{action}_to_{t}")).unwrap_or(action.clone());
-            for (i, m) in motions.iter().enumerate() {
-                let base = out.join(format!("{stem}_{seed}_{i}"));
-                humanact12::write_file(&base.with_extension("npy"), m)?;
-                std::fs::write(base.with_extension("bvh"), bvh::write(&skeleton, m, a2v_motion_generator::data::synthetic::FPS))?;
-                render::write_strip(&base.with_extension("png"), &skeleton, m, 6)?;
-                println!("{}", base.with_extension("npy").display());
-            }
-            Ok(())
-        }
-        Command::Train { variant, iterations, batch, seed, labels, dataset, out, resume } => {
-            use a2v_motion_generator::{data, train};
-            let clips = match dataset.as_str() {
-                "synthetic" => data::synthetic::generate(data::synthetic::DEFAULT_SEED),
-                dir => data::humanact12::load_dir(std::path::Path::new(dir))?,
-            };
-            let train_clips: Vec<data::Clip> = clips.into_iter().enumerate().filter(|(i, _)| !data::synthetic::is_test(*i)).map(|(_, c)| c).collect();
-            let variant = a2v_motion_generator::model::Variant::parse(&variant).map_err(anyhow::Error::msg)?;
-            let mut options = train::TrainOptions::paper(variant, iterations, batch);
-            options.seed = seed;
-            options.labels = labels;
-            options.dataset = dataset;
-            tch::set_num_threads(2);
-            eprintln!("training {} on {} clips of the {} dataset", variant.name(), train_clips.len(), options.dataset);
-            let weights = tokio::task::spawn_blocking(move || train::train(&train_clips, options, &out, resume)).await??;
-            eprintln!("weights in {}", weights.display());
-            Ok(())
-        }
+        Command::Train(args) => tokio::task::spawn_blocking(move || motion::train(args)).await?,
+        Command::TrainClassifier(args) => tokio::task::spawn_blocking(move || motion::train_classifier(args)).await?,
+        Command::Generate(args) => motion::generate(args),
+        Command::Eval(args) => tokio::task::spawn_blocking(move || motion::eval(args)).await?,
         Command::Bench { command } => match command {
             BenchCommand::Dds { seconds, stagger } => {
                 let repo = std::env::current_dir()?;
@@ -300,7 +229,6 @@ async fn run(cli: Cli) -> Result<()> {
             }
             BenchCommand::Generate { model, batch } => {
                 let (net, _vs, _) = a2v_motion_generator::train::load(&model)?;
-                tch::set_num_threads(2);
                 let bones = a2v_kinematics::Skeleton::humanact12().rest_lengths;
                 let request = a2v_motion_generator::sample::Request::action(1, 60, bones);
                 let time = |count: usize, runs: usize| {

@@ -4,8 +4,8 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader, Write};
-use std::process::{Child, Stdio};
+use std::io::Write;
+use std::process::Stdio;
 use std::time::Duration;
 
 use a2v_graph::qos;
@@ -15,25 +15,6 @@ use a2v_msgs::Message;
 use common::*;
 use futures::StreamExt;
 use sha2::{Digest, Sha256};
-
-/// Starts a Cyclone subscriber and waits until its readers exist.
-fn cyclone_subscriber(domain: u16, topics: &[(&str, &str)], count: usize) -> (Child, BufReader<std::process::ChildStdout>) {
-    let mut cmd = python_command("cyclone_peer.py", domain);
-    cmd.arg("sub").args(topics.iter().map(|(t, ty)| format!("{t}={ty}"))).args(["--count", &count.to_string(), "--timeout", "40"]);
-    let mut child = cmd.stdout(Stdio::piped()).spawn().unwrap();
-    let mut out = BufReader::new(child.stdout.take().unwrap());
-    let mut line = String::new();
-    out.read_line(&mut line).unwrap();
-    assert!(line.contains("ready"), "the Cyclone subscriber did not start: {line:?}");
-    (child, out)
-}
-
-fn received(out: BufReader<std::process::ChildStdout>, mut child: Child) -> Vec<serde_json::Value> {
-    let lines: Vec<serde_json::Value> = out.lines().map(|l| serde_json::from_str(&l.unwrap()).unwrap()).collect();
-    let status = child.wait().unwrap();
-    assert!(status.success(), "the Cyclone subscriber missed samples ({} received)", lines.len());
-    lines
-}
 
 fn image_as_cyclone_reports(image: &Image) -> serde_json::Value {
     let mut v = serde_json::to_value(image).unwrap();
@@ -49,6 +30,7 @@ async fn cyclone_receives_joint_states_tf_and_images_we_publish() {
         domain,
         &[("/joint_states", JointState::TYPE_NAME), ("/tf", TFMessage::TYPE_NAME), ("/camera/front/image_raw", Image::TYPE_NAME)],
         n,
+        &[],
     );
     publish_frames(domain, Duration::from_millis(33), n as u32, 512).await;
     let lines = tokio::task::spawn_blocking(move || received(out, child)).await.unwrap();
@@ -103,7 +85,7 @@ async fn bag_written_by_rosbags_plays_to_a_cyclone_subscriber() {
     }
     assert!(writer.wait().unwrap().success(), "rosbags could not write the bag");
 
-    let (child, out) = cyclone_subscriber(domain, &[("/joint_states", JointState::TYPE_NAME), ("/tf", TFMessage::TYPE_NAME)], n as usize);
+    let (child, out) = cyclone_subscriber(domain, &[("/joint_states", JointState::TYPE_NAME), ("/tf", TFMessage::TYPE_NAME)], n as usize, &[]);
     let start = std::time::Instant::now();
     let player = a2v(domain).args(["bag", "play"]).arg(&bag).args(["--rate", "2", "--wait-for-subscribers", "10", "--delay", "0.5"]).output().unwrap();
     let elapsed = start.elapsed();

@@ -1,6 +1,6 @@
-//! Whole-graph tests of the launcher: the demo launch file replays the sample bag through the
-//! player and records it, in one process and as one process per node; SIGINT shuts the graph
-//! down cleanly, leaving a finished bag.
+//! Whole-graph tests of the launcher: the replay launch file plays the sample bag through the
+//! player and records it, in one process and as one process per node; the demo graph records
+//! every action's generator; SIGINT shuts the graph down cleanly, leaving a finished bag.
 
 mod common;
 
@@ -23,12 +23,12 @@ fn values_on(messages: &[serde_json::Value], topic: &str) -> Vec<serde_json::Val
     messages.iter().filter(|m| m["topic"] == topic).map(|m| m["value"].clone()).collect()
 }
 
-fn demo_records_the_sample_bag(domain: u16, extra: &[&str]) {
+fn replay_records_the_sample_bag(domain: u16, extra: &[&str]) {
     let out_bag = scratch_dir("launch").join("demo_bag");
     let run = a2v(domain)
         .arg("launch")
         .args(extra)
-        .arg(repo("launch_configs/demo.launch.yaml"))
+        .arg(repo("launch_configs/replay.launch.yaml"))
         .arg(format!("bag:={}", repo("bags/sample_walk").display()))
         .arg(format!("output:={}", out_bag.display()))
         .output()
@@ -48,13 +48,36 @@ fn demo_records_the_sample_bag(domain: u16, extra: &[&str]) {
 }
 
 #[test]
-fn demo_graph_in_one_process_records_what_it_plays() {
-    demo_records_the_sample_bag(51, &[]);
+fn replay_graph_in_one_process_records_what_it_plays() {
+    replay_records_the_sample_bag(51, &[]);
 }
 
 #[test]
-fn demo_graph_as_processes_records_what_it_plays() {
-    demo_records_the_sample_bag(52, &["--processes"]);
+fn replay_graph_as_processes_records_what_it_plays() {
+    replay_records_the_sample_bag(52, &["--processes"]);
+}
+
+#[test]
+fn demo_graph_records_a_stream_of_every_action() {
+    let out_bag = scratch_dir("demo").join("demo_bag");
+    let run = a2v(56)
+        .args(["--threads", "1", "launch"])
+        .arg(repo("launch_configs/demo.launch.yaml"))
+        .args([format!("output:={}", out_bag.display()), "duration:=5.0".into()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
+    let recorded = read_with_peers(&out_bag);
+    for action in ["warm_up", "walk", "run", "jump", "drink", "lift_dumbbell", "sit", "eat", "turn_steering_wheel", "phone", "boxing", "throw"] {
+        let joints = values_on(&recorded, &format!("/{action}/joint_states"));
+        assert!(joints.len() >= 40, "/{action}/joint_states: {} messages in 5 s at 20 Hz", joints.len());
+        let clips = values_on(&recorded, &format!("/{action}/clip_info"));
+        assert!(clips.first().is_some_and(|c| c["action"] == action), "/{action}/clip_info announces its action: {clips:?}");
+        assert_eq!(values_on(&recorded, &format!("/{action}/robot_description")).len(), 1, "/{action}: one URDF");
+    }
+    let tf = values_on(&recorded, "/tf");
+    let frames: std::collections::BTreeSet<&str> = tf.iter().flat_map(|m| m["transforms"].as_array().unwrap()).map(|t| t["child_frame_id"].as_str().unwrap()).collect();
+    assert!(frames.contains("walk/base_link") && frames.contains("throw/left_knee_x_link"), "tf frames are prefixed per action");
 }
 
 #[test]

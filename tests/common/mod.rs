@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Output};
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use a2v_graph::{Context, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
@@ -134,4 +135,24 @@ pub async fn publish_frames(domain_id: u16, period: Duration, count: u32, image_
     }
     // Let reliable retransmissions finish before the writers go away.
     tokio::time::sleep(Duration::from_millis(500)).await;
+}
+
+/// Starts a Cyclone subscriber (`cyclone_peer.py sub`, with `extra` arguments) and waits until
+/// its readers exist.
+pub fn cyclone_subscriber(domain: u16, topics: &[(&str, &str)], count: usize, extra: &[&str]) -> (Child, BufReader<std::process::ChildStdout>) {
+    let mut cmd = python_command("cyclone_peer.py", domain);
+    cmd.arg("sub").args(topics.iter().map(|(t, ty)| format!("{t}={ty}"))).args(["--count", &count.to_string(), "--timeout", "40"]).args(extra);
+    let mut child = cmd.stdout(Stdio::piped()).spawn().unwrap();
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert!(line.contains("ready"), "the Cyclone subscriber did not start: {line:?}");
+    (child, out)
+}
+
+pub fn received(out: BufReader<std::process::ChildStdout>, mut child: Child) -> Vec<serde_json::Value> {
+    let lines: Vec<serde_json::Value> = out.lines().map(|l| serde_json::from_str(&l.unwrap()).unwrap()).collect();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "the Cyclone subscriber missed samples ({} received)", lines.len());
+    lines
 }

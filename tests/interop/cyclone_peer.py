@@ -1,8 +1,9 @@
 """A Cyclone DDS peer for the interop tests, on ROS_DOMAIN_ID, discovering on loopback only.
 
-  sub TOPIC=TYPE... --count N --timeout S
-      subscribes (reliable) and prints one JSON line per sample: {topic, value}; image data is
-      replaced by its SHA-256 ("data_sha256") and length. Exits after N samples per topic.
+  sub TOPIC=TYPE[@latched]... --count N --timeout S [--seconds S]
+      subscribes (reliable; transient local with @latched) and prints one JSON line per sample:
+      {topic, value}; image data is replaced by its SHA-256 ("data_sha256") and length. Exits
+      after N samples per topic, or after --seconds whatever arrived.
   pub --timeout S
       reads JSON lines {topic, type, value} on stdin, waits until each topic has a matched
       reader, publishes them in order, and waits for acknowledgement before exiting.
@@ -13,15 +14,15 @@ import json
 import sys
 import time
 
-from ros_idl import RELIABLE, TYPES, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
+from ros_idl import LATCHED, RELIABLE, TYPES, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
 
-def dds_topic(participant, name, typename):
-    return Topic(participant, 'rt' + name, TYPES[typename], qos=RELIABLE)
+def dds_topic(participant, name, typename, qos=RELIABLE):
+    return Topic(participant, 'rt' + name, TYPES[typename], qos=qos)
 
 
 def subscribe(args):
@@ -29,11 +30,13 @@ def subscribe(args):
     readers = {}
     for spec in args.topics:
         name, typename = spec.split('=')
-        readers[name] = DataReader(participant, dds_topic(participant, name, typename), qos=RELIABLE)
+        typename, _, durability = typename.partition('@')
+        qos = LATCHED if durability == 'latched' else RELIABLE
+        readers[name] = DataReader(participant, dds_topic(participant, name, typename, qos), qos=qos)
     print(json.dumps({'ready': True}), flush=True)
     got = {name: 0 for name in readers}
-    deadline = time.monotonic() + args.timeout
-    while time.monotonic() < deadline and any(n < args.count for n in got.values()):
+    deadline = time.monotonic() + (args.seconds or args.timeout)
+    while time.monotonic() < deadline and (args.seconds or any(n < args.count for n in got.values())):
         idle = True
         for name, reader in readers.items():
             for sample in reader.take(N=100):
@@ -48,7 +51,7 @@ def subscribe(args):
                 print(json.dumps({'topic': name, 'value': value}), flush=True)
         if idle:
             time.sleep(0.002)
-    return 0 if all(n >= args.count for n in got.values()) else 3
+    return 0 if args.seconds or all(n >= args.count for n in got.values()) else 3
 
 
 def publish(args):
@@ -82,6 +85,7 @@ s = sub.add_parser('sub')
 s.add_argument('topics', nargs='+')
 s.add_argument('--count', type=int, default=1)
 s.add_argument('--timeout', type=float, default=30)
+s.add_argument('--seconds', type=float)
 p = sub.add_parser('pub')
 p.add_argument('--timeout', type=float, default=30)
 args = parser.parse_args()

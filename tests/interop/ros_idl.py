@@ -18,7 +18,7 @@ os.environ['CYCLONEDDS_URI'] = (
 
 from cyclonedds.core import Policy, Qos  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float64, int32, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.idl.types import float64, int32, int64, sequence, uint8, uint32, uint64  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 
@@ -87,14 +87,61 @@ class Image(IdlStruct, typename='sensor_msgs::msg::dds_::Image_'):
     data: sequence[uint8]
 
 
+@dataclass
+class String(IdlStruct, typename='std_msgs::msg::dds_::String_'):
+    data: str
+
+
+@dataclass
+class Log(IdlStruct, typename='rcl_interfaces::msg::dds_::Log_'):
+    stamp: Time
+    level: uint8
+    name: str
+    msg: str
+    file: str
+    function: str
+    line: uint32
+
+
+@dataclass
+class ActionCommand(IdlStruct, typename='action2video_msgs::msg::dds_::ActionCommand_'):
+    header: Header
+    mode: uint8
+    action: str
+    seed: int64
+    length: uint32
+    bone_scale: float64
+
+
+@dataclass
+class MotionClipInfo(IdlStruct, typename='action2video_msgs::msg::dds_::MotionClipInfo_'):
+    header: Header
+    clip_id: uint32
+    action: str
+    action_index: uint32
+    seed: uint64
+    length: uint32
+    frame_rate: float64
+    model: str
+    skeleton: str
+    joint_names: sequence[str]
+    is_transition: bool
+
+
 TYPES = {
     'sensor_msgs/msg/JointState': JointState,
     'tf2_msgs/msg/TFMessage': TFMessage,
     'sensor_msgs/msg/Image': Image,
+    'std_msgs/msg/String': String,
+    'rcl_interfaces/msg/Log': Log,
+    'action2video_msgs/msg/ActionCommand': ActionCommand,
+    'action2video_msgs/msg/MotionClipInfo': MotionClipInfo,
 }
 
 # rclcpp's default: reliable, volatile, keep last 10.
 RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+# Latched topics (/robot_description, /tf_static): the last sample reaches late joiners.
+LATCHED = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
 
 
 def domain_id():

@@ -1,9 +1,15 @@
 //! action2motion (Guo et al.): datasets, the Lie-algebra conditional temporal VAE in tch,
 //! training, evaluation, and the motion-generator node.
 
+pub mod classifier;
 pub mod data;
+pub mod eval;
 pub mod model;
+pub mod node;
 pub mod plot;
+pub mod progress;
 pub mod render;
+pub mod ros;
 pub mod sample;
+pub mod stream;
 pub mod train;

@@ -185,8 +185,7 @@ pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool) -> Re
         use std::io::Write;
         writeln!(log, "iteration,total,reconstruction,kl,align,kl_weight,seconds")?;
     }
-    let bar = indicatif::ProgressBar::new(opts.iterations as u64);
-    bar.set_style(indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} ETA {eta} {msg}").unwrap());
+    let bar = crate::progress::bar(opts.iterations as u64);
     bar.set_position(start as u64);
     let clock = Instant::now();
     for it in start..opts.iterations {
@@ -198,14 +197,9 @@ pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool) -> Re
             use std::io::Write;
             writeln!(log, "{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.1}", it + 1, losses.total.double_value(&[]), losses.reconstruction, losses.kl, losses.align, kl_weight, clock.elapsed().as_secs_f64())?;
         }
-        let message = format!("rec {:.4} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align);
-        if bar.is_hidden() && (it + 1) % 100 == 0 {
-            // No terminal (a log file, CI): a line every 100 iterations instead of the bar.
-            let rate = (it + 1 - start) as f64 / clock.elapsed().as_secs_f64();
-            eprintln!("{}/{} {:.2} it/s ETA {:.0} s {message}", it + 1, opts.iterations, rate, (opts.iterations - it - 1) as f64 / rate);
-        }
-        bar.set_message(message);
+        bar.set_message(format!("rec {:.4} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align));
         bar.inc(1);
+        crate::progress::log_line(&bar, 100);
         if (it + 1) % opts.checkpoint_every == 0 || it + 1 == opts.iterations {
             save(&vs, &weights, &meta_path, it + 1, &opts)?;
             crate::plot::loss_curves(&log_path, &out.join("losses.png"))?;
@@ -227,10 +221,46 @@ fn save(vs: &nn::VarStore, weights: &Path, meta: &Path, iteration: usize, opts: 
 /// Loads a trained model from a checkpoint folder (or its model.safetensors).
 pub fn load(path: &Path) -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
     let dir = if path.is_dir() { path.to_owned() } else { path.parent().unwrap_or(Path::new(".")).to_owned() };
-    let meta: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(dir.join("train.json")).with_context(|| format!("no train.json in {}", dir.display()))?)?;
+    let meta = std::fs::read_to_string(dir.join("train.json")).with_context(|| format!("no train.json in {}", dir.display()))?;
+    let weights = std::fs::read(dir.join("model.safetensors")).with_context(|| format!("cannot read {}", dir.join("model.safetensors").display()))?;
+    from_bytes(&meta, &weights).with_context(|| format!("cannot load the model in {}", dir.display()))
+}
+
+/// The shipped GLMI-M (models/glmi_m), built into the binary so that nodes need no files.
+pub fn load_shipped() -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
+    from_bytes(include_str!("../../../models/glmi_m/train.json"), include_bytes!("../../../models/glmi_m/model.safetensors"))
+}
+
+fn from_bytes(meta: &str, weights: &[u8]) -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
+    let meta: CheckpointMeta = serde_json::from_str(meta)?;
     let variant = Variant::parse(&meta.options.variant).map_err(anyhow::Error::msg)?;
-    let mut vs = nn::VarStore::new(Device::Cpu);
+    let vs = nn::VarStore::new(Device::Cpu);
     let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.label_set().count()));
-    vs.load(dir.join("model.safetensors"))?;
+    fill_from_safetensors(&vs, weights)?;
     Ok((model, vs, meta.options))
+}
+
+/// Copies every variable of `vs` from a safetensors buffer of f32 tensors (tch reads safetensors
+/// only from files).
+fn fill_from_safetensors(vs: &nn::VarStore, bytes: &[u8]) -> Result<()> {
+    #[derive(Deserialize)]
+    struct Entry {
+        dtype: String,
+        shape: Vec<i64>,
+        data_offsets: [usize; 2],
+    }
+    let header_len = u64::from_le_bytes(bytes.get(..8).context("safetensors file too short")?.try_into()?) as usize;
+    let header = bytes.get(8..8 + header_len).context("safetensors header cut off")?;
+    let mut entries: std::collections::HashMap<String, serde_json::Value> = serde_json::from_slice(header)?;
+    entries.remove("__metadata__");
+    let data = &bytes[8 + header_len..];
+    let _guard = tch::no_grad_guard();
+    for (name, mut var) in vs.variables() {
+        let entry: Entry = serde_json::from_value(entries.remove(&name).with_context(|| format!("weights lack tensor {name}"))?)?;
+        anyhow::ensure!(entry.dtype == "F32", "tensor {name} is {}, not F32", entry.dtype);
+        anyhow::ensure!(entry.shape == var.size(), "tensor {name} has shape {:?}, the model wants {:?}", entry.shape, var.size());
+        let raw = data.get(entry.data_offsets[0]..entry.data_offsets[1]).with_context(|| format!("tensor {name} lies outside the file"))?;
+        var.copy_(&Tensor::from_data_size(raw, &entry.shape, Kind::Float));
+    }
+    Ok(())
 }

@@ -156,8 +156,9 @@ impl Action2Motion {
 
     /// One step. `previous` is the pose fed back (real under teacher forcing, else generated),
     /// `current` the real pose when training (the posterior's input), None when sampling from
-    /// the prior. `z_override` replaces the sampled latent (latent interpolation).
-    pub fn step(&self, t: usize, previous: &Tensor, current: Option<&Tensor>, action: &Tensor, state: &mut State, z_override: Option<&Tensor>) -> Step {
+    /// the prior. `noise` replaces the standard normal ε of the prior's sample z = μ + σ·ε
+    /// (latent interpolation kick-starts a motion from a chosen ε).
+    pub fn step(&self, t: usize, previous: &Tensor, current: Option<&Tensor>, action: &Tensor, state: &mut State, noise: Option<&Tensor>) -> Step {
         let batch = previous.size()[0];
         let counter = Tensor::full([batch, 1], t as f64 / self.cfg.motion_length as f64, (Kind::Float, previous.device()));
         let prior_in = Tensor::cat(&[previous, action, &counter], 1);
@@ -172,13 +173,15 @@ impl Action2Motion {
                         let z = &mu_q + (&logvar_q * 0.5).exp() * mu_q.randn_like();
                         (z, Some(gaussian_kl(&mu_q, &logvar_q, &mu_p, &logvar_p)))
                     }
-                    None => (&mu_p + (&logvar_p * 0.5).exp() * mu_p.randn_like(), None),
+                    None => {
+                        let eps = noise.map(Tensor::shallow_clone).unwrap_or_else(|| mu_p.randn_like());
+                        (&mu_p + (&logvar_p * 0.5).exp() * eps, None)
+                    }
                 }
             }
             // CondGRU: noise the model does not learn to shape.
-            _ => (Tensor::randn([batch, self.cfg.z], (Kind::Float, previous.device())), None),
+            _ => (noise.map(Tensor::shallow_clone).unwrap_or_else(|| Tensor::randn([batch, self.cfg.z], (Kind::Float, previous.device()))), None),
         };
-        let z = z_override.map(Tensor::shallow_clone).unwrap_or(z);
         state.generator = self.generator.step(&self.gen_embed.forward(&Tensor::cat(&[&prior_in, &z], 1)), &state.generator);
         let Decoded { joints, velocity } = self.decoder.decode(&top(&state.generator), previous, &mut state.decoder);
         Step { joints, velocity, kl }

@@ -1,0 +1,135 @@
+//! The motion-generator node: streams a [`MotionStream`] as /robot_description (latched URDF),
+//! joint_states, /tf and /tf_static at the clip's frame rate, announces each clip on clip_info
+//! (latched), and takes `action2video_msgs/ActionCommand` on a2v/command.
+
+use std::time::Duration;
+
+use a2v_graph::{qos, Node, ParamSpec, Publisher};
+use a2v_kinematics::urdf;
+use a2v_msgs::action2video_msgs::{ActionCommand, MotionClipInfo};
+use a2v_msgs::builtin_interfaces::Time;
+use a2v_msgs::sensor_msgs::JointState;
+use a2v_msgs::std_msgs;
+use a2v_msgs::tf2_msgs::TFMessage;
+use anyhow::{Context as _, Result};
+use futures::StreamExt;
+use tokio::time::{interval, MissedTickBehavior};
+
+use crate::ros::{self, Frames};
+use crate::stream::{Change, ClipSpec, ClipStart, MotionStream};
+use crate::train;
+
+pub fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("action", "walk", "action to stream: a name of the model's label set (a coarse model also takes fine names)"),
+        ParamSpec::new("seed", 0i64, "random seed of the first clip; looping clips take the next seeds"),
+        ParamSpec::new("length", 60i64, "frames per clip"),
+        ParamSpec::new("loop", true, "start a new clip (next seed) when one ends, from where it ended"),
+        ParamSpec::new("rate", 20.0, "frames per second (the training data's rate is 20)"),
+        ParamSpec::new("bone_scale", 1.0, "multiplies every bone length (body scale)"),
+        ParamSpec::new("model", "", "checkpoint folder of `a2v train`; empty uses the GLMI-M built into this binary"),
+        ParamSpec::new("frame_prefix", "", "prefix of every tf frame of the skeleton, as robot_state_publisher's frame_prefix"),
+        ParamSpec::new("world_frame", "world", "fixed frame the skeleton's root moves in"),
+        ParamSpec::new("origin_x", 0.0, "x (m) in world_frame where the motion starts, to stand several skeletons side by side"),
+        ParamSpec::new("origin_y", 0.0, "y (m) in world_frame where the motion starts"),
+    ]
+}
+
+struct Outputs {
+    description: Publisher<std_msgs::String>,
+    joints: Publisher<JointState>,
+    tf: Publisher<TFMessage>,
+    tf_static: Publisher<TFMessage>,
+    clip_info: Publisher<MotionClipInfo>,
+}
+
+pub async fn run(mut node: Node) -> Result<()> {
+    let p = node.params().clone();
+    let (model, _vs, options) = match p.str("model") {
+        "" => train::load_shipped()?,
+        path => train::load(std::path::Path::new(path))?,
+    };
+    let model_name = format!("{} ({})", options.variant, if p.str("model").is_empty() { "shipped" } else { p.str("model") });
+    let rate = p.f64("rate");
+    anyhow::ensure!(rate.is_finite() && rate > 0.0 && rate <= 1000.0, "rate {rate} must be in (0, 1000] frames per second");
+    let positive = |name: &str| usize::try_from(p.i64(name)).ok().filter(|&v| v > 0).with_context(|| format!("{name} must be positive, not {}", p.i64(name)));
+    let spec = ClipSpec { action: p.str("action").to_owned(), seed: p.i64("seed") as u64, length: positive("length")?, bone_scale: p.f64("bone_scale") };
+    let mut stream = MotionStream::new(model, options.label_set(), spec, p.bool("loop")).map_err(anyhow::Error::msg)?;
+    let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
+    let frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
+    let out = Outputs {
+        description: node.publisher("robot_description", qos::latched())?,
+        joints: node.publisher("joint_states", qos::reliable())?,
+        tf: node.publisher("/tf", qos::reliable())?,
+        tf_static: node.publisher("/tf_static", qos::latched())?,
+        clip_info: node.publisher("clip_info", qos::latched())?,
+    };
+    let commands = node.subscription::<ActionCommand>("a2v/command", qos::reliable())?;
+    let mut commands = std::pin::pin!(commands.async_stream());
+    node.info(format!("streaming '{}' at {rate} Hz from {model_name}; valid actions: {}", stream.clip().spec.action, stream.labels().names().join(", ")));
+
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let mut ticks = interval(period);
+    ticks.set_missed_tick_behavior(MissedTickBehavior::Skip);
+    let (start, start_stamp) = (tokio::time::Instant::now(), node.now());
+    let mut body: Option<Vec<f64>> = None;
+    let shutdown = node.shutdown().clone();
+    loop {
+        tokio::select! {
+            _ = shutdown.requested() => break,
+            command = commands.next() => match command {
+                Some(Ok((command, _))) => match to_change(&command).and_then(|change| stream.change(change).cloned()) {
+                    Ok(clip) => node.info(format!("{} '{}' (clip {})", if clip.is_transition { "switching to" } else { "starting" }, clip.spec.action, clip.id)),
+                    Err(refusal) => node.error(format!("refused command: {refusal}; still streaming '{}'", stream.clip().spec.action)),
+                },
+                Some(Err(e)) => node.warn(format!("dropped an unreadable command: {e:?}")),
+                None => {}
+            },
+            tick = ticks.tick() => {
+                // Stamps sit on the frame grid, so every message of a frame shares one stamp.
+                let n = ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64;
+                let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
+                let Some(frame) = stream.next_frame() else { continue };
+                // Messages are built before any await: the stream (libtorch) is not Sync.
+                let mut first = None;
+                if let Some(clip) = &frame.started {
+                    let body = (body.as_ref() != Some(&clip.bone_lengths)).then(|| body_messages(&stream, clip, &frames, &stamp));
+                    first = Some((body, ros::clip_info(stream.skeleton(), clip, &frames, rate, &model_name, &stamp), clip.bone_lengths.clone()));
+                }
+                let (joints, tf) = ros::pose_messages(stream.skeleton(), &frame, &frames, &stamp);
+                if let Some((new_body, info, lengths)) = first {
+                    if let Some((description, fixed)) = new_body {
+                        out.description.async_publish(description).await.map_err(|e| anyhow::anyhow!("robot_description: {e:?}"))?;
+                        out.tf_static.async_publish(fixed).await.map_err(|e| anyhow::anyhow!("/tf_static: {e:?}"))?;
+                        body = Some(lengths);
+                    }
+                    out.clip_info.async_publish(info).await.map_err(|e| anyhow::anyhow!("clip_info: {e:?}"))?;
+                }
+                out.joints.async_publish(joints).await.map_err(|e| anyhow::anyhow!("joint_states: {e:?}"))?;
+                out.tf.async_publish(tf).await.map_err(|e| anyhow::anyhow!("/tf: {e:?}"))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The URDF and the fixed transforms of a body (sent again whenever bone lengths change).
+fn body_messages(stream: &MotionStream, clip: &ClipStart, frames: &Frames, stamp: &Time) -> (std_msgs::String, TFMessage) {
+    let description = std_msgs::String { data: urdf::to_urdf(stream.skeleton(), &clip.bone_lengths) };
+    (description, ros::static_transforms(stream.skeleton(), &clip.bone_lengths, frames, stamp))
+}
+
+/// An ActionCommand as a change of the stream; zero or negative fields keep what streams now.
+pub fn to_change(command: &ActionCommand) -> Result<Change, String> {
+    let length = (command.length > 0).then_some(command.length as usize);
+    Ok(match command.mode {
+        ActionCommand::SWITCH => Change::Switch { action: command.action.clone(), length },
+        ActionCommand::RESTART => Change::Restart {
+            action: command.action.clone(),
+            seed: (command.seed >= 0).then_some(command.seed as u64),
+            length,
+            bone_scale: (command.bone_scale != 0.0).then_some(command.bone_scale),
+        },
+        mode => return Err(format!("mode {mode} is neither SWITCH (0) nor RESTART (1)")),
+    })
+}
