@@ -297,3 +297,40 @@ pub fn cdr(iterations: usize) -> Result<String> {
         "| data field | encode ms | decode ms |\n|---|---|---|\n| bulk (`serde_bytes`, as a2v-msgs does) | {enc:.3} | {dec:.3} |\n| byte by byte (plain `Vec<u8>`) | {enc_slow:.3} | {dec_slow:.3} |\n"
     ))
 }
+
+/// CPU time (ns) a process has used so far, summed over its threads.
+fn cpu_ns(pid: u32) -> Result<u64> {
+    let mut total = 0;
+    for task in std::fs::read_dir(format!("/proc/{pid}/task"))? {
+        let stat = std::fs::read_to_string(task?.path().join("schedstat")).unwrap_or_default();
+        total += stat.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
+    }
+    Ok(total)
+}
+
+/// A motion generator node streaming at `rate` to a recorder (both as their own processes, on a
+/// private domain): the generator's CPU use over `seconds` after a warm-up, in % of one core.
+pub fn stream_cpu(dir: &Path, rate: f64, seconds: f64) -> Result<String> {
+    let exe = std::env::current_exe()?;
+    let domain = "91";
+    let spawn = |args: &[String]| {
+        Command::new(&exe).args(args).env("ROS_DOMAIN_ID", domain).env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST").stderr(Stdio::null()).spawn()
+    };
+    let bag = dir.join("stream_bag");
+    let _ = std::fs::remove_dir_all(&bag);
+    let mut recorder = spawn(&["bag".into(), "record".into(), "--all".into(), "-o".into(), bag.display().to_string(), "--duration".into(), format!("{}", seconds + 6.0)])?;
+    let mut generator = spawn(&["--threads".into(), "1".into(), "run".into(), "motion_generator".into(), "--ros-args".into(), "-p".into(), format!("rate:={rate}")])?;
+    std::thread::sleep(Duration::from_secs(4));
+    let (start, clock) = (cpu_ns(generator.id())?, Instant::now());
+    std::thread::sleep(Duration::from_secs_f64(seconds));
+    let used = cpu_ns(generator.id())? - start;
+    let wall = clock.elapsed().as_secs_f64();
+    generator.kill()?;
+    generator.wait()?;
+    recorder.wait()?;
+    let recorded = a2v_recorder::info::info(&bag)?;
+    let _ = std::fs::remove_dir_all(&bag);
+    let share = used as f64 / 1e9 / wall * 100.0;
+    let joint_states = recorded.lines().find(|l| l.contains("/joint_states")).unwrap_or("").trim().to_owned();
+    Ok(format!("| streaming at {rate} Hz for {seconds} s | {share:.1} % of one core | recorder got: {joint_states} |\n"))
+}

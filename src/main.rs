@@ -91,6 +91,15 @@ enum BenchCommand {
         #[arg(long, default_value_t = 3000)]
         batch: usize,
     },
+    /// CPU use of a motion generator node streaming to a recorder.
+    Stream {
+        #[arg(long, default_value_t = 20.0)]
+        rate: f64,
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        #[arg(long, default_value = "out/bench")]
+        dir: PathBuf,
+    },
     /// CDR encode/decode of a 1024×1024 rgb8 image.
     Cdr {
         #[arg(long, default_value_t = 50)]
@@ -210,7 +219,10 @@ async fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Bag { command } => bag(command, shutdown).await,
-        Command::Train(args) => tokio::task::spawn_blocking(move || motion::train(args)).await?,
+        Command::Train(args) => {
+            let stop = shutdown.clone();
+            tokio::task::spawn_blocking(move || motion::train(args, move || stop.is_triggered())).await?
+        }
         Command::TrainClassifier(args) => tokio::task::spawn_blocking(move || motion::train_classifier(args)).await?,
         Command::Generate(args) => motion::generate(args),
         Command::Eval(args) => tokio::task::spawn_blocking(move || motion::eval(args)).await?,
@@ -244,6 +256,11 @@ async fn run(cli: Cli) -> Result<()> {
                 println!("| motions | seconds | motions/s |\n|---|---|---|");
                 println!("| 1 × 60 frames | {one:.4} | {:.1} |", 1.0 / one);
                 println!("| {batch} × 60 frames, one batch | {many:.2} | {:.0} |", batch as f64 / many);
+                Ok(())
+            }
+            BenchCommand::Stream { rate, seconds, dir } => {
+                std::fs::create_dir_all(&dir)?;
+                print!("{}", tokio::task::spawn_blocking(move || bench::stream_cpu(&dir, rate, seconds)).await??);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {

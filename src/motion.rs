@@ -62,7 +62,7 @@ pub struct TrainArgs {
     resume: bool,
 }
 
-pub fn train(args: TrainArgs) -> Result<()> {
+pub fn train(args: TrainArgs, stop: impl Fn() -> bool) -> Result<()> {
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
     args.data.label_set()?;
     let (train_clips, _) = args.data.split()?;
@@ -72,7 +72,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
     options.labels = args.data.labels.clone();
     options.dataset = args.data.dataset.clone();
     eprintln!("training {} on {} clips of the {} dataset", variant.name(), train_clips.len(), options.dataset);
-    let weights = train::train(&train_clips, options, &args.out, args.resume)?;
+    let weights = train::train(&train_clips, options, &args.out, args.resume, stop)?;
     eprintln!("weights in {}", weights.display());
     Ok(())
 }
@@ -116,7 +116,7 @@ pub fn train_classifier(args: TrainClassifierArgs) -> Result<()> {
 pub struct GenerateArgs {
     #[arg(long, default_value = "models/glmi_m")]
     model: PathBuf,
-    /// An action of the model's label set (coarse or fine names).
+    /// An action of the model's label set (coarse or fine names), or `all` for each in turn.
     #[arg(long, default_value = "walk")]
     action: String,
     /// Switch to this action mid-way (the paper's action transition).
@@ -150,48 +150,63 @@ pub struct GenerateArgs {
 pub fn generate(args: GenerateArgs) -> Result<()> {
     let (net, _vs, options) = train::load(&args.model)?;
     let labels = options.label_set();
-    let first = labels.index_of(&args.action).map_err(anyhow::Error::msg)?;
-    let mut actions = vec![first; args.length];
-    if let Some(next) = &args.then {
-        let second = labels.index_of(next).map_err(anyhow::Error::msg)?;
-        actions.iter_mut().skip(args.switch_at.unwrap_or(args.length / 2)).for_each(|a| *a = second);
-    }
-    let skeleton = Skeleton::humanact12();
-    let mut request = sample::Request::action(first, args.length, skeleton.rest_lengths.iter().map(|l| l * args.bone_scale).collect());
-    request.actions = actions;
-    let mut stem = args.then.as_ref().map_or(args.action.clone(), |t| format!("{}_to_{t}", args.action));
-    if let Some(clip) = &args.outpaint {
-        let given = humanact12::load_file(clip)?;
-        anyhow::ensure!(args.keep <= given.frames.len() && args.keep < args.length, "--keep {} must be below --length {} and at most the clip's {} frames", args.keep, args.length, given.frames.len());
-        // The Lie decoders rebuild every pose from bone lengths: take the clip's own.
-        request.bone_lengths = skeleton.bone_lengths(&given.frames[0]);
-        request.prefix = given.frames[..args.keep].to_vec();
-        stem += "_outpainted";
-    }
-    tch::manual_seed(args.seed);
-    let count = match args.interpolate {
-        Some(steps) => {
-            request.first_noise = Some(sample::interpolated_noise(&net, steps, args.seed));
-            stem += "_interpolated";
-            steps
-        }
-        None => args.count,
+    let actions: Vec<String> = match args.action.as_str() {
+        "all" => labels.names().into_iter().map(String::from).collect(),
+        one => vec![one.to_owned()],
     };
-    let motions = sample::generate(&net, &request, count);
-    write_motions(&args.out, &format!("{stem}_{}", args.seed), &skeleton, &motions)
+    let skeleton = Skeleton::humanact12();
+    let mut strips = Vec::new();
+    for action in &actions {
+        let first = labels.index_of(action).map_err(anyhow::Error::msg)?;
+        let mut request = sample::Request::action(first, args.length, skeleton.rest_lengths.iter().map(|l| l * args.bone_scale).collect());
+        let mut stem = action.clone();
+        if let Some(next) = &args.then {
+            let second = labels.index_of(next).map_err(anyhow::Error::msg)?;
+            request.actions.iter_mut().skip(args.switch_at.unwrap_or(args.length / 2)).for_each(|a| *a = second);
+            stem += &format!("_to_{next}");
+        }
+        if let Some(clip) = &args.outpaint {
+            let given = humanact12::load_file(clip)?;
+            anyhow::ensure!(args.keep <= given.frames.len() && args.keep < args.length, "--keep {} must be below --length {} and at most the clip's {} frames", args.keep, args.length, given.frames.len());
+            // The Lie decoders rebuild every pose from bone lengths: take the clip's own.
+            request.bone_lengths = skeleton.bone_lengths(&given.frames[0]);
+            request.prefix = given.frames[..args.keep].to_vec();
+            stem += "_outpainted";
+        }
+        tch::manual_seed(args.seed);
+        let count = match args.interpolate {
+            Some(steps) => {
+                request.first_noise = Some(sample::interpolated_noise(&net, steps, args.seed));
+                stem += "_interpolated";
+                steps
+            }
+            None => args.count,
+        };
+        let motions = sample::generate(&net, &request, count);
+        strips.extend(write_motions(&args.out, &format!("{stem}_{}", args.seed), &skeleton, &motions)?);
+    }
+    if strips.len() > 1 {
+        let path = args.out.join(format!("sheet_{}_{}.png", args.action, args.seed));
+        render::sheet(&strips).save(&path)?;
+        println!("{}", path.display());
+    }
+    Ok(())
 }
 
-/// Each motion as .npy (HumanAct12 layout), .bvh and a PNG strip of every 6th frame.
-fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]) -> Result<()> {
+/// Each motion as .npy (HumanAct12 layout), .bvh and a PNG strip of every 6th frame; returns the strips.
+fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]) -> Result<Vec<render::RgbImage>> {
     std::fs::create_dir_all(out)?;
+    let mut strips = Vec::new();
     for (i, m) in motions.iter().enumerate() {
         let base = out.join(format!("{stem}_{i}"));
         humanact12::write_file(&base.with_extension("npy"), m)?;
         std::fs::write(base.with_extension("bvh"), bvh::write(skeleton, m, synthetic::FPS))?;
-        render::write_strip(&base.with_extension("png"), skeleton, m, 6)?;
+        let strip = render::strip(skeleton, m, 6);
+        strip.save(base.with_extension("png"))?;
+        strips.push(strip);
         println!("{}", base.with_extension("npy").display());
     }
-    Ok(())
+    Ok(strips)
 }
 
 #[derive(clap::Args)]

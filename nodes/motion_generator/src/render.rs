@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use anyhow::{Context as _, Result};
-use image::{Rgb, RgbImage};
+pub use image::RgbImage;
+use image::Rgb;
 use nalgebra::Vector3;
 
 use a2v_kinematics::Skeleton;
@@ -59,6 +60,25 @@ fn facing_forward(skeleton: &Skeleton, frames: &[Vec<Vector3<f64>>]) -> Vec<Vec<
     let yaw = lateral.z.atan2(lateral.x);
     let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), yaw);
     frames.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect()
+}
+
+/// Strips stacked top to bottom, a grey rule between them, as one contact sheet.
+pub fn sheet(strips: &[RgbImage]) -> RgbImage {
+    let width = strips.iter().map(|s| s.width()).max().unwrap_or(1);
+    let height = strips.iter().map(|s| s.height() + 2).sum::<u32>().max(1);
+    let mut img = RgbImage::from_pixel(width, height, Rgb([255, 255, 255]));
+    let mut y = 0;
+    for s in strips {
+        image::imageops::replace(&mut img, s, 0, y as i64);
+        y += s.height();
+        for x in 0..width {
+            for k in 0..2 {
+                img.put_pixel(x, y + k, GROUND);
+            }
+        }
+        y += 2;
+    }
+    img
 }
 
 pub fn write_strip(path: &Path, skeleton: &Skeleton, frames: &[Vec<Vector3<f64>>], every: usize) -> Result<()> {

@@ -159,8 +159,9 @@ struct CheckpointMeta {
 }
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
-/// resuming from a checkpoint there if `resume`.
-pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool) -> Result<PathBuf> {
+/// resuming from a checkpoint there if `resume`. When `stop()` turns true (Ctrl-C), saves a
+/// checkpoint of the iterations done so far and returns.
+pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool, stop: impl Fn() -> bool) -> Result<PathBuf> {
     let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(out)?;
     tch::manual_seed(opts.seed as i64);
@@ -200,9 +201,14 @@ pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool) -> Re
         bar.set_message(format!("rec {:.4} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align));
         bar.inc(1);
         crate::progress::log_line(&bar, 100);
-        if (it + 1) % opts.checkpoint_every == 0 || it + 1 == opts.iterations {
+        let stopping = stop();
+        if (it + 1) % opts.checkpoint_every == 0 || it + 1 == opts.iterations || stopping {
             save(&vs, &weights, &meta_path, it + 1, &opts)?;
             crate::plot::loss_curves(&log_path, &out.join("losses.png"))?;
+        }
+        if stopping {
+            bar.abandon_with_message(format!("stopped; checkpoint of iteration {} saved", it + 1));
+            return Ok(weights);
         }
     }
     bar.finish();

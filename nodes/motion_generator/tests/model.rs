@@ -1,11 +1,13 @@
 //! The model and its training loop on small data: every variant runs, the Lie decoders keep the
-//! body's bone lengths (plain does not have to), and training fits a batch it sees repeatedly.
+//! body's bone lengths (plain does not have to), training fits a batch it sees repeatedly,
+//! checkpoints load as tch reads them, and the evaluation's classifier learns the actions.
 
 use a2v_kinematics::Skeleton;
 use a2v_motion_generator::data::{labels::LabelSet, synthetic};
 use a2v_motion_generator::model::{Action2Motion, ModelConfig, Variant};
 use a2v_motion_generator::sample::{self, Request};
-use a2v_motion_generator::train::{batch_loss, MotionSet, TrainOptions};
+use a2v_motion_generator::classifier::{self, Classifier};
+use a2v_motion_generator::train::{self, batch_loss, MotionSet, TrainOptions};
 use tch::nn::{self, OptimizerConfig};
 
 fn small_set() -> MotionSet {
@@ -81,4 +83,46 @@ fn training_fits_a_repeated_batch() {
         last = losses.reconstruction;
     }
     assert!(last < first * 0.5, "reconstruction went from {first} to {last}");
+}
+
+#[test]
+fn checkpoints_load_as_tch_reads_them() {
+    tch::set_num_threads(1);
+    let dir = std::env::temp_dir().join(format!("a2v-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let clips: Vec<_> = (0..4).map(|s| synthetic::one(synthetic::DEFAULT_SEED, 7, s)).collect();
+    let opts = TrainOptions { checkpoint_every: 2, ..TrainOptions::paper(Variant::Lie, 2, 2) };
+    train::train(&clips, opts, &dir, false, || false).unwrap();
+    let (_model, ours, options) = train::load(&dir).unwrap();
+    assert_eq!(options.variant, "lie");
+    // tch's own safetensors reader on a model of the same shape.
+    let mut reference = nn::VarStore::new(tch::Device::Cpu);
+    let _m = Action2Motion::new(&reference.root(), ModelConfig::paper(Variant::Lie, 12));
+    reference.load(dir.join("model.safetensors")).unwrap();
+    let ours = ours.variables();
+    for (name, tensor) in reference.variables() {
+        assert!(ours[&name].equal(&tensor), "{name} differs");
+    }
+    // A second run into the same folder is refused rather than overwriting it.
+    let again = train::train(&clips, TrainOptions::paper(Variant::Lie, 2, 2), &dir, false, || false);
+    assert!(again.unwrap_err().to_string().contains("--resume"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_classifier_learns_to_tell_actions_apart() {
+    tch::set_num_threads(1);
+    tch::manual_seed(6);
+    let data = small_set();
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    let net = Classifier::new(&vs.root(), 12);
+    let mut opt = nn::Adam::default().build(&vs, 3e-3).unwrap();
+    let mut rng = synthetic::Rng::new(2);
+    for _ in 0..40 {
+        let (poses, _, labels) = data.batch(&mut rng, 24);
+        let (_, logits) = net.forward(&poses);
+        opt.backward_step(&logits.cross_entropy_for_logits(&labels));
+    }
+    let accuracy = classifier::accuracy(&net, &data, &mut rng, 60);
+    assert!(accuracy > 0.9, "three actions, accuracy {accuracy}");
 }
