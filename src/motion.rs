@@ -194,7 +194,7 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
 }
 
 /// Each motion as .npy (HumanAct12 layout), .bvh and a PNG strip of every 6th frame; returns the strips.
-fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]) -> Result<Vec<render::RgbImage>> {
+fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]) -> Result<Vec<(String, render::RgbImage)>> {
     std::fs::create_dir_all(out)?;
     let mut strips = Vec::new();
     for (i, m) in motions.iter().enumerate() {
@@ -203,7 +203,7 @@ fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]
         std::fs::write(base.with_extension("bvh"), bvh::write(skeleton, m, synthetic::FPS))?;
         let strip = render::strip(skeleton, m, 6);
         strip.save(base.with_extension("png"))?;
-        strips.push(strip);
+        strips.push((format!("{stem}_{i}"), strip));
         println!("{}", base.with_extension("npy").display());
     }
     Ok(strips)

@@ -121,29 +121,33 @@ pub fn multimodality(features: &DMatrix<f64>, labels: &[i64], pairs: usize, rng:
     per_class.iter().sum::<f64>() / per_class.len().max(1) as f64
 }
 
-/// HumanAct12's foot joints (left_foot, right_foot).
-const FEET: [usize; 2] = [10, 11];
-/// A foot is in contact while within this height of the lowest point it reaches in the motion.
+/// HumanAct12's feet, each as (ankle, toe): left (7, 10) and right (8, 11).
+const FEET: [[usize; 2]; 2] = [[7, 10], [8, 11]];
+/// The supporting foot counts as in contact while its lowest joint is within this height of the
+/// lowest any foot joint reaches in the motion.
 const CONTACT_HEIGHT: f64 = 0.05;
 
-/// Mean horizontal speed (m/s) of the feet over frame pairs where a foot is in contact in both,
-/// over the motions whose label is one of `locomotion`. Planted feet score zero; sliding feet
-/// score their sliding speed. NaN when no motion qualifies.
+/// Mean horizontal speed (m/s) of the supporting foot's ankle over the frame pairs where it is in
+/// contact in both, over the motions whose label is one of `locomotion`. The supporting foot is
+/// the one with the lower joint (ankle or toe); its ankle is what a planted foot holds still (the
+/// toe pivots about it as the foot rolls). Planted feet score zero, sliding feet their sliding
+/// speed; flight (both feet up) does not count. NaN when no motion qualifies.
 pub fn foot_skating(poses: &Tensor, labels: &[i64], locomotion: &[usize]) -> f64 {
     let (n, t) = (poses.size()[0] as usize, poses.size()[1] as usize);
     let values: Vec<f32> = Vec::try_from(poses.to_kind(Kind::Float).contiguous().flatten(0, -1)).expect("f32 tensor");
     let at = |m: usize, f: usize, j: usize, axis: usize| values[((m * t + f) * 24 + j) * 3 + axis] as f64;
     let (mut speed, mut pairs) = (0.0, 0usize);
     for m in (0..n).filter(|&m| locomotion.contains(&(labels[m] as usize))) {
-        for foot in FEET {
-            let ground = (0..t).map(|f| at(m, f, foot, 1)).fold(f64::INFINITY, f64::min);
-            let contact = |f: usize| at(m, f, foot, 1) < ground + CONTACT_HEIGHT;
-            for f in 1..t {
-                if contact(f) && contact(f - 1) {
-                    let (dx, dz) = (at(m, f, foot, 0) - at(m, f - 1, foot, 0), at(m, f, foot, 2) - at(m, f - 1, foot, 2));
-                    speed += (dx * dx + dz * dz).sqrt() * FPS;
-                    pairs += 1;
-                }
+        let low = |f: usize, side: usize| FEET[side].iter().map(|&j| at(m, f, j, 1)).fold(f64::INFINITY, f64::min);
+        let support = |f: usize| if low(f, 0) <= low(f, 1) { 0 } else { 1 };
+        let ground = (0..t).map(|f| low(f, support(f))).fold(f64::INFINITY, f64::min);
+        for f in 1..t {
+            let side = support(f);
+            if side == support(f - 1) && low(f, side) < ground + CONTACT_HEIGHT && low(f - 1, side) < ground + CONTACT_HEIGHT {
+                let ankle = FEET[side][0];
+                let (dx, dz) = (at(m, f, ankle, 0) - at(m, f - 1, ankle, 0), at(m, f, ankle, 2) - at(m, f - 1, ankle, 2));
+                speed += (dx * dx + dz * dz).sqrt() * FPS;
+                pairs += 1;
             }
         }
     }
@@ -253,9 +257,9 @@ mod tests {
         let mut planted = vec![0f32; t * 72];
         let mut sliding = planted.clone();
         for f in 0..t {
-            for foot in FEET {
-                sliding[(f * 24 + foot) * 3] = f as f32 * 0.05; // 5 cm a frame = 1 m/s at 20 fps
-                planted[(f * 24 + foot) * 3] = 0.3;
+            for joint in FEET.concat() {
+                sliding[(f * 24 + joint) * 3] = f as f32 * 0.05; // 5 cm a frame = 1 m/s at 20 fps
+                planted[(f * 24 + joint) * 3] = 0.3;
             }
         }
         let poses = |v: &[f32]| Tensor::from_slice(v).reshape([1, t as i64, 72]);

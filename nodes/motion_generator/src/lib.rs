@@ -12,4 +12,5 @@ pub mod render;
 pub mod ros;
 pub mod sample;
 pub mod stream;
+pub mod text;
 pub mod train;

@@ -16,7 +16,7 @@ use futures::StreamExt;
 use tokio::time::{interval, MissedTickBehavior};
 
 use crate::ros::{self, Frames};
-use crate::stream::{Change, ClipSpec, ClipStart, MotionStream};
+use crate::stream::{Change, ClipSpec, Frame, MotionStream};
 use crate::train;
 
 pub fn params() -> Vec<ParamSpec> {
@@ -90,33 +90,59 @@ pub async fn run(mut node: Node) -> Result<()> {
                 let n = ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64;
                 let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
                 let Some(frame) = stream.next_frame() else { continue };
-                // Messages are built before any await: the stream (libtorch) is not Sync.
-                let mut first = None;
-                if let Some(clip) = &frame.started {
-                    let body = (body.as_ref() != Some(&clip.bone_lengths)).then(|| body_messages(&stream, clip, &frames, &stamp));
-                    first = Some((body, ros::clip_info(stream.skeleton(), clip, &frames, rate, &model_name, &stamp), clip.bone_lengths.clone()));
-                }
-                let (joints, tf) = ros::pose_messages(stream.skeleton(), &frame, &frames, &stamp);
-                if let Some((new_body, info, lengths)) = first {
-                    if let Some((description, fixed)) = new_body {
-                        out.description.async_publish(description).await.map_err(|e| anyhow::anyhow!("robot_description: {e:?}"))?;
-                        out.tf_static.async_publish(fixed).await.map_err(|e| anyhow::anyhow!("/tf_static: {e:?}"))?;
-                        body = Some(lengths);
-                    }
-                    out.clip_info.async_publish(info).await.map_err(|e| anyhow::anyhow!("clip_info: {e:?}"))?;
-                }
-                out.joints.async_publish(joints).await.map_err(|e| anyhow::anyhow!("joint_states: {e:?}"))?;
-                out.tf.async_publish(tf).await.map_err(|e| anyhow::anyhow!("/tf: {e:?}"))?;
+                let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &model_name, &stamp);
+                out.send(messages).await?;
+                body = new_body.or(body);
             }
         }
     }
     Ok(())
 }
 
-/// The URDF and the fixed transforms of a body (sent again whenever bone lengths change).
-fn body_messages(stream: &MotionStream, clip: &ClipStart, frames: &Frames, stamp: &Time) -> (std_msgs::String, TFMessage) {
-    let description = std_msgs::String { data: urdf::to_urdf(stream.skeleton(), &clip.bone_lengths) };
-    (description, ros::static_transforms(stream.skeleton(), &clip.bone_lengths, frames, stamp))
+/// What one frame sends: on a clip's first frame its announcement, and the URDF and fixed
+/// transforms if the body changed.
+struct FrameMessages {
+    body: Option<(std_msgs::String, TFMessage)>,
+    clip_info: Option<MotionClipInfo>,
+    joints: JointState,
+    tf: TFMessage,
+}
+
+/// Built apart from the sending: the stream (libtorch) is not Sync, so it must not be borrowed
+/// across an await. Returns the new bone lengths when the body changed.
+fn frame_messages(stream: &MotionStream, frame: &Frame, frames: &Frames, body: Option<&[f64]>, rate: f64, model: &str, stamp: &Time) -> (FrameMessages, Option<Vec<f64>>) {
+    let skeleton = stream.skeleton();
+    let (joints, tf) = ros::pose_messages(skeleton, frame, frames, stamp);
+    let mut messages = FrameMessages { body: None, clip_info: None, joints, tf };
+    let mut new_body = None;
+    if let Some(clip) = &frame.started {
+        if body != Some(clip.bone_lengths.as_slice()) {
+            let description = std_msgs::String { data: urdf::to_urdf(skeleton, &clip.bone_lengths) };
+            messages.body = Some((description, ros::static_transforms(skeleton, &clip.bone_lengths, frames, stamp)));
+            new_body = Some(clip.bone_lengths.clone());
+        }
+        messages.clip_info = Some(ros::clip_info(skeleton, clip, frames, rate, model, stamp));
+    }
+    (messages, new_body)
+}
+
+fn failed<E: std::fmt::Debug>(topic: &'static str) -> impl Fn(E) -> anyhow::Error {
+    move |e| anyhow::anyhow!("cannot publish {topic}: {e:?}")
+}
+
+impl Outputs {
+    async fn send(&self, m: FrameMessages) -> Result<()> {
+        if let Some((description, fixed)) = m.body {
+            self.description.async_publish(description).await.map_err(failed("robot_description"))?;
+            self.tf_static.async_publish(fixed).await.map_err(failed("/tf_static"))?;
+        }
+        if let Some(info) = m.clip_info {
+            self.clip_info.async_publish(info).await.map_err(failed("clip_info"))?;
+        }
+        self.joints.async_publish(m.joints).await.map_err(failed("joint_states"))?;
+        self.tf.async_publish(m.tf).await.map_err(failed("/tf"))?;
+        Ok(())
+    }
 }
 
 /// An ActionCommand as a change of the stream; zero or negative fields keep what streams now.
@@ -132,4 +158,23 @@ pub fn to_change(command: &ActionCommand) -> Result<Change, String> {
         },
         mode => return Err(format!("mode {mode} is neither SWITCH (0) nor RESTART (1)")),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(mode: u8, action: &str, seed: i64, length: u32, bone_scale: f64) -> ActionCommand {
+        ActionCommand { mode, action: action.into(), seed, length, bone_scale, ..Default::default() }
+    }
+
+    #[test]
+    fn commands_keep_what_their_zero_fields_leave_out() {
+        assert_eq!(to_change(&command(ActionCommand::SWITCH, "sit", 4, 0, 0.0)), Ok(Change::Switch { action: "sit".into(), length: None }));
+        assert_eq!(
+            to_change(&command(ActionCommand::RESTART, "run", -1, 90, 1.2)),
+            Ok(Change::Restart { action: "run".into(), seed: None, length: Some(90), bone_scale: Some(1.2) })
+        );
+        assert!(to_change(&command(7, "run", 0, 0, 0.0)).unwrap_err().contains("mode 7"));
+    }
 }

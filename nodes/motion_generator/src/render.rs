@@ -62,14 +62,15 @@ fn facing_forward(skeleton: &Skeleton, frames: &[Vec<Vector3<f64>>]) -> Vec<Vec<
     frames.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect()
 }
 
-/// Strips stacked top to bottom, a grey rule between them, as one contact sheet.
-pub fn sheet(strips: &[RgbImage]) -> RgbImage {
-    let width = strips.iter().map(|s| s.width()).max().unwrap_or(1);
-    let height = strips.iter().map(|s| s.height() + 2).sum::<u32>().max(1);
+/// Labelled strips stacked top to bottom, a grey rule between them, as one contact sheet.
+pub fn sheet(strips: &[(String, RgbImage)]) -> RgbImage {
+    let width = strips.iter().map(|(_, s)| s.width()).max().unwrap_or(1);
+    let height = strips.iter().map(|(_, s)| s.height() + 2).sum::<u32>().max(1);
     let mut img = RgbImage::from_pixel(width, height, Rgb([255, 255, 255]));
     let mut y = 0;
-    for s in strips {
+    for (label, s) in strips {
         image::imageops::replace(&mut img, s, 0, y as i64);
+        crate::text::draw(&mut img, 4, y + 4, label, CENTRE, 2);
         y += s.height();
         for x in 0..width {
             for k in 0..2 {
