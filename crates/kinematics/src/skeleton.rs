@@ -153,6 +153,14 @@ impl Skeleton {
         (0..self.len()).map(|j| self.parents[j].map_or(0.0, |p| (positions[j] - positions[p]).norm())).collect()
     }
 
+    /// The turn about the vertical (+Y) that brings `pose`'s hips' left-right axis onto +X, so
+    /// that the body faces +Z as at rest; identity for skeletons without named hips.
+    pub fn facing_turn(&self, pose: &[Vector3<f64>]) -> Rotation3<f64> {
+        let (Some(l), Some(r)) = (self.index_of("left_hip"), self.index_of("right_hip")) else { return Rotation3::identity() };
+        let lateral = pose[l] - pose[r];
+        Rotation3::from_axis_angle(&Vector3::y_axis(), lateral.z.atan2(lateral.x))
+    }
+
     /// The rest pose: every bone along its raw offset, root at the origin.
     pub fn rest_pose(&self, lengths: &[f64]) -> Vec<Vector3<f64>> {
         let mut out = vec![Vector3::zeros(); self.len()];
@@ -168,6 +176,19 @@ impl Skeleton {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn facing_turn_undoes_a_heading() {
+        let s = Skeleton::humanact12();
+        let rest = s.rest_pose(&s.rest_lengths);
+        for heading in [0.3, 2.0, -2.9, std::f64::consts::PI] {
+            let turned: Vec<Vector3<f64>> = rest.iter().map(|p| Rotation3::from_axis_angle(&Vector3::y_axis(), heading) * p).collect();
+            let back = s.facing_turn(&turned);
+            for (a, b) in turned.iter().zip(&rest) {
+                assert!((back * a - b).norm() < 1e-9, "heading {heading}");
+            }
+        }
+    }
 
     #[test]
     fn humanact12_parents_match_the_release() {

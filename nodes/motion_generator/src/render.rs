@@ -51,14 +51,10 @@ pub fn strip(skeleton: &Skeleton, frames: &[Vec<Vector3<f64>>], every: usize) ->
     img
 }
 
-/// The clip turned about the vertical so that, at its first frame, the hips' left-right axis is
-/// +X (and so the body faces +Z).
+/// The clip turned about the vertical so that the body faces +Z at its first frame.
 fn facing_forward(skeleton: &Skeleton, frames: &[Vec<Vector3<f64>>]) -> Vec<Vec<Vector3<f64>>> {
-    let (Some(l), Some(r)) = (skeleton.index_of("left_hip"), skeleton.index_of("right_hip")) else { return frames.to_vec() };
     let Some(first) = frames.first() else { return vec![] };
-    let lateral = first[l] - first[r];
-    let yaw = lateral.z.atan2(lateral.x);
-    let turn = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), yaw);
+    let turn = skeleton.facing_turn(first);
     frames.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect()
 }
 

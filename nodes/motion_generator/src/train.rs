@@ -89,19 +89,27 @@ impl MotionSet {
     }
 
     /// A batch of random windows: (poses [B, T, 72], bone lengths [B, 24], labels [B]). Each
-    /// window starts with its root at the origin; shorter clips repeat their last pose.
+    /// window starts with its root at the origin and the body facing +Z (turned about the
+    /// vertical), so that a heading is not something the model must learn per action; shorter
+    /// clips repeat their last pose.
     pub fn batch(&self, rng: &mut Rng, size: usize) -> (Tensor, Tensor, Tensor) {
         let t = self.length;
+        let skeleton = Skeleton::humanact12();
         let mut poses = Vec::with_capacity(size * t * 72);
         let mut lengths = Vec::with_capacity(size * 24);
         let mut labels = Vec::with_capacity(size);
+        let joint = |flat: &[f32], f: usize, j: usize| nalgebra::Vector3::new(flat[(f * 24 + j) * 3] as f64, flat[(f * 24 + j) * 3 + 1] as f64, flat[(f * 24 + j) * 3 + 2] as f64);
         for _ in 0..size {
             let (flat, frames, bones, label) = &self.clips[(rng.next_u64() % self.clips.len() as u64) as usize];
             let start = if *frames > t { (rng.next_u64() % (*frames - t + 1) as u64) as usize } else { 0 };
-            let origin = [flat[start * 72], flat[start * 72 + 1], flat[start * 72 + 2]];
+            let origin = joint(flat, start, 0);
+            let turn = skeleton.facing_turn(&(0..24).map(|j| joint(flat, start, j)).collect::<Vec<_>>());
             for k in 0..t {
                 let f = (start + k).min(frames - 1);
-                poses.extend(flat[f * 72..(f + 1) * 72].iter().enumerate().map(|(i, v)| v - origin[i % 3]));
+                poses.extend((0..24).flat_map(|j| {
+                    let p = turn * (joint(flat, f, j) - origin);
+                    [p.x as f32, p.y as f32, p.z as f32]
+                }));
             }
             lengths.extend_from_slice(bones);
             labels.push(*label as i64);

@@ -17,6 +17,19 @@ fn small_set() -> MotionSet {
 }
 
 #[test]
+fn training_windows_start_at_the_origin_facing_forward() {
+    let data = small_set();
+    let (poses, _, _) = data.batch(&mut synthetic::Rng::new(1), 20);
+    let first: Vec<f32> = Vec::try_from(poses.select(1, 0).flatten(0, -1)).unwrap();
+    for pose in first.chunks(72) {
+        assert!(pose[..3].iter().all(|v| v.abs() < 1e-5), "root at the origin");
+        // Hips' left-right axis (left_hip − right_hip) along +X.
+        let (x, z) = (pose[3] - pose[6], pose[5] - pose[8]);
+        assert!(x > 0.0 && z.abs() < 1e-4 * x.abs().max(1.0), "lateral axis ({x}, {z})");
+    }
+}
+
+#[test]
 fn every_variant_generates_motions_of_the_requested_shape() {
     tch::set_num_threads(1);
     tch::manual_seed(1);
