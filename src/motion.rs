@@ -125,7 +125,7 @@ pub struct GenerateArgs {
     /// Frame at which `--then` takes over (default: half-way).
     #[arg(long)]
     switch_at: Option<usize>,
-    /// Outpainting: keep the first `--keep` frames of this HumanAct12 .npy clip, generate the rest.
+    /// Outpainting: keep the first `--keep` frames of this (T, 24, 3) .npy motion, generate the rest.
     #[arg(long)]
     outpaint: Option<PathBuf>,
     #[arg(long, default_value_t = 10)]
@@ -166,11 +166,13 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
             stem += &format!("_to_{next}");
         }
         if let Some(clip) = &args.outpaint {
-            let given = humanact12::load_file(clip)?;
-            anyhow::ensure!(args.keep <= given.frames.len() && args.keep < args.length, "--keep {} must be below --length {} and at most the clip's {} frames", args.keep, args.length, given.frames.len());
-            // The Lie decoders rebuild every pose from bone lengths: take the clip's own.
-            request.bone_lengths = skeleton.bone_lengths(&given.frames[0]);
-            request.prefix = given.frames[..args.keep].to_vec();
+            let given = humanact12::read_frames(clip)?;
+            anyhow::ensure!(args.keep <= given.len() && args.keep < args.length, "--keep {} must be below --length {} and at most the clip's {} frames", args.keep, args.length, given.len());
+            // The Lie decoders rebuild every pose from bone lengths: take the clip's own. The
+            // model learnt motions that start facing +Z: turn the clip so.
+            request.bone_lengths = skeleton.bone_lengths(&given[0]);
+            let turn = skeleton.facing_turn(&given[0]);
+            request.prefix = given[..args.keep].iter().map(|f| f.iter().map(|p| turn * p).collect()).collect();
             stem += "_outpainted";
         }
         tch::manual_seed(args.seed);

@@ -9,7 +9,7 @@ use nalgebra::Vector3;
 
 use super::labels::{fine_index, COARSE};
 use super::npy;
-use super::Clip;
+use super::{Clip, Motion};
 
 /// The (coarse, fine) classes a HumanAct12 file name encodes.
 pub fn labels_from_name(name: &str) -> Result<(usize, usize)> {
@@ -41,17 +41,18 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Clip>> {
 pub fn load_file(path: &Path) -> Result<Clip> {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
     let (coarse, fine) = labels_from_name(&name)?;
+    Ok(Clip { name, coarse, fine, frames: read_frames(path)? })
+}
+
+/// The frames of a (T, 24, 3) .npy motion, whatever its name, relative to the first root (as
+/// HumanAct12's loader makes them).
+pub fn read_frames(path: &Path) -> Result<Motion> {
     let array = npy::read(path)?;
     if array.shape.len() != 3 || array.shape[1] != 24 || array.shape[2] != 3 || array.shape[0] == 0 {
-        bail!("{name}: shape {:?}, expected (T, 24, 3)", array.shape);
+        bail!("{}: shape {:?}, expected (T, 24, 3)", path.display(), array.shape);
     }
     let origin = Vector3::new(array.data[0], array.data[1], array.data[2]);
-    let frames = array
-        .data
-        .chunks_exact(24 * 3)
-        .map(|f| f.chunks_exact(3).map(|p| Vector3::new(p[0], p[1], p[2]) - origin).collect())
-        .collect();
-    Ok(Clip { name, coarse, fine, frames })
+    Ok(array.data.chunks_exact(24 * 3).map(|f| f.chunks_exact(3).map(|p| Vector3::new(p[0], p[1], p[2]) - origin).collect()).collect())
 }
 
 /// Writes a clip in HumanAct12's layout, float32 (T, 24, 3).
