@@ -4,6 +4,8 @@
 //!   (the baseline, in the same run), with delivery, throughput and latency.
 //! - `bag`: bag writing speed for image streams against a raw sequential write to the same disk.
 //! - `cdr`: CDR encode/decode of a 1024×1024 rgb8 image, bulk and byte by byte.
+//! - `generate`: sampling speed of a trained model, one motion and a large batch.
+//! - `stream`: CPU use of the motion-generator node streaming to a recorder.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -333,4 +335,26 @@ pub fn stream_cpu(dir: &Path, rate: f64, seconds: f64) -> Result<String> {
     let share = used as f64 / 1e9 / wall * 100.0;
     let joint_states = recorded.lines().find(|l| l.contains("/joint_states")).unwrap_or("").trim().to_owned();
     Ok(format!("| streaming at {rate} Hz for {seconds} s | {share:.1} % of one core | recorder got: {joint_states} |\n"))
+}
+
+/// Seconds to sample one 60-frame motion (batch 1, mean of 20) and `batch` motions in one batch
+/// (mean of 2), after a warm-up run each, as a Markdown table.
+pub fn generate(model: &Path, batch: usize) -> Result<String> {
+    use a2v_motion_generator::{sample, train};
+    let (net, _vs, _) = train::load(model)?;
+    let request = sample::Request::action(1, 60, a2v_kinematics::Skeleton::humanact12().rest_lengths);
+    let time = |count: usize, runs: usize| {
+        sample::generate(&net, &request, count);
+        let start = Instant::now();
+        for _ in 0..runs {
+            sample::generate(&net, &request, count);
+        }
+        start.elapsed().as_secs_f64() / runs as f64
+    };
+    let (one, many) = (time(1, 20), time(batch, 2));
+    Ok(format!(
+        "| motions | seconds | motions/s |\n|---|---|---|\n| 1 × 60 frames | {one:.4} | {:.1} |\n| {batch} × 60 frames, one batch | {many:.2} | {:.0} |\n",
+        1.0 / one,
+        batch as f64 / many
+    ))
 }

@@ -240,22 +240,7 @@ async fn run(cli: Cli) -> Result<()> {
                 Ok(())
             }
             BenchCommand::Generate { model, batch } => {
-                let (net, _vs, _) = a2v_motion_generator::train::load(&model)?;
-                let bones = a2v_kinematics::Skeleton::humanact12().rest_lengths;
-                let request = a2v_motion_generator::sample::Request::action(1, 60, bones);
-                let time = |count: usize, runs: usize| {
-                    a2v_motion_generator::sample::generate(&net, &request, count);
-                    let start = std::time::Instant::now();
-                    for _ in 0..runs {
-                        a2v_motion_generator::sample::generate(&net, &request, count);
-                    }
-                    start.elapsed().as_secs_f64() / runs as f64
-                };
-                let one = time(1, 20);
-                let many = time(batch, 2);
-                println!("| motions | seconds | motions/s |\n|---|---|---|");
-                println!("| 1 × 60 frames | {one:.4} | {:.1} |", 1.0 / one);
-                println!("| {batch} × 60 frames, one batch | {many:.2} | {:.0} |", batch as f64 / many);
+                print!("{}", bench::generate(&model, batch)?);
                 Ok(())
             }
             BenchCommand::Stream { rate, seconds, dir } => {

@@ -99,7 +99,12 @@ pub fn train(train: &[Clip], test: &[Clip], mut info: ClassifierInfo, out: &Path
 pub fn accuracy(net: &Classifier, data: &MotionSet, rng: &mut Rng, count: usize) -> f64 {
     let (poses, _, targets) = data.batch(rng, count);
     let (_, logits) = net.embed(&poses);
-    logits.argmax(1, false).eq_tensor(&targets).to_kind(Kind::Float).mean(Kind::Float).double_value(&[])
+    share_correct(&logits, &targets)
+}
+
+/// Share of rows of `logits` whose highest class is the row's label.
+pub fn share_correct(logits: &Tensor, labels: &Tensor) -> f64 {
+    logits.argmax(1, false).eq_tensor(labels).to_kind(Kind::Float).mean(Kind::Float).double_value(&[])
 }
 
 /// Loads a trained classifier from its folder.

@@ -52,7 +52,7 @@ pub fn score(net: &Classifier, batch: &Batch, reference: &Tensor, locomotion: &[
     let features = to_matrix(&features);
     Scores {
         fid: fid(&to_matrix(reference), &features),
-        accuracy: logits.argmax(1, false).eq_tensor(&batch.labels).to_kind(Kind::Float).mean(Kind::Float).double_value(&[]),
+        accuracy: crate::classifier::share_correct(&logits, &batch.labels),
         diversity: diversity(&features, protocol.diversity_pairs, rng),
         multimodality: multimodality(&features, &labels, protocol.multimodality_pairs, rng),
         foot_skating: foot_skating(&batch.poses, &labels, locomotion),

@@ -7,7 +7,7 @@ use a2v_kinematics::Skeleton;
 use nalgebra::Vector3;
 use tch::{Device, Kind, Tensor};
 
-use crate::data::labels::{coarse_of_fine, LabelSet, FINE};
+use crate::data::labels::LabelSet;
 use crate::data::synthetic::Rng;
 use crate::model::{Action2Motion, State};
 
@@ -76,11 +76,11 @@ impl MotionStream {
     /// A stream of `spec`, looping into new clips (seeds spec.seed + 1, + 2, …) if `looped`.
     pub fn new(model: Action2Motion, labels: LabelSet, spec: ClipSpec, looped: bool) -> Result<Self, String> {
         let skeleton = Skeleton::humanact12();
-        let action_index = resolve_action(labels, &spec.action)?;
+        let action_index = labels.index_of(&spec.action)?;
         check_spec(&spec)?;
         let clip = ClipStart { id: 0, bone_lengths: scaled(&skeleton, spec.bone_scale), spec, action_index, is_transition: false };
         let state = model.initial_state(1, &lengths_tensor(&clip.bone_lengths));
-        let mut stream = MotionStream {
+        Ok(MotionStream {
             labels,
             looped,
             next_seed: clip.spec.seed.wrapping_add(1),
@@ -96,9 +96,7 @@ impl MotionStream {
             clip,
             skeleton,
             model,
-        };
-        stream.reset_model();
-        Ok(stream)
+        })
     }
 
     pub fn skeleton(&self) -> &Skeleton {
@@ -118,13 +116,13 @@ impl MotionStream {
     pub fn change(&mut self, change: Change) -> Result<&ClipStart, String> {
         match change {
             Change::Switch { action, length } => {
-                let action_index = resolve_action(self.labels, &action)?;
+                let action_index = self.labels.index_of(&action)?;
                 let spec = ClipSpec { action, length: length.unwrap_or(self.clip.spec.length), ..self.clip.spec.clone() };
                 check_spec(&spec)?;
                 self.begin(ClipStart { id: 0, spec, action_index, bone_lengths: self.clip.bone_lengths.clone(), is_transition: true });
             }
             Change::Restart { action, seed, length, bone_scale } => {
-                let action_index = resolve_action(self.labels, &action)?;
+                let action_index = self.labels.index_of(&action)?;
                 let seed = seed.unwrap_or(self.next_seed);
                 let spec = ClipSpec { action, seed, length: length.unwrap_or(self.clip.spec.length), bone_scale: bone_scale.unwrap_or(self.clip.spec.bone_scale) };
                 check_spec(&spec)?;
@@ -179,15 +177,6 @@ impl MotionStream {
         self.step = 0;
         self.offset = Vector3::new(self.last_root.x, 0.0, self.last_root.z);
     }
-}
-
-/// The class of `name` for a model of `labels`. A coarse model also takes a fine name and
-/// streams its coarse action; anything else unknown is refused with the valid names.
-pub fn resolve_action(labels: LabelSet, name: &str) -> Result<usize, String> {
-    labels.index_of(name).or_else(|refusal| match (labels, FINE.iter().position(|(_, n)| *n == name)) {
-        (LabelSet::Coarse, Some(fine)) => Ok(coarse_of_fine(fine)),
-        _ => Err(refusal),
-    })
 }
 
 fn check_spec(spec: &ClipSpec) -> Result<(), String> {
@@ -261,8 +250,6 @@ mod tests {
         assert!(clip.is_transition && clip.id == 1 && clip.action_index == 6);
         let f = s.next_frame().unwrap();
         assert_eq!((f.clip_id, f.index, f.started.map(|c| c.spec.seed)), (1, 0, Some(1)));
-        // A fine name streams its coarse action on a coarse model.
-        assert_eq!(resolve_action(LabelSet::Coarse, "lift_dumbbell_left_hand"), Ok(5));
         assert!(s.change(Change::Restart { action: "walk".into(), seed: None, length: None, bone_scale: Some(0.0) }).is_err());
     }
 }

@@ -75,10 +75,17 @@ impl LabelSet {
         }
     }
 
-    /// The class of a name in this set, or an error listing the valid ones.
+    /// The class of a name in this set, or an error listing the valid ones. The coarse set
+    /// also takes a fine name and gives its coarse action (`lift_dumbbell_left_hand` →
+    /// `lift_dumbbell`).
     pub fn index_of(self, name: &str) -> Result<usize, String> {
         let names = self.names();
-        names.iter().position(|n| *n == name).ok_or_else(|| format!("unknown action '{name}'; valid actions: {}", names.join(", ")))
+        let fine_as_coarse = || (self == LabelSet::Coarse).then(|| FINE.iter().position(|(_, n)| *n == name).map(coarse_of_fine)).flatten();
+        names
+            .iter()
+            .position(|n| *n == name)
+            .or_else(fine_as_coarse)
+            .ok_or_else(|| format!("unknown action '{name}'; valid actions: {}", names.join(", ")))
     }
 }
 
@@ -94,5 +101,6 @@ mod tests {
         }
         assert_eq!(LabelSet::Coarse.index_of("sit"), Ok(6));
         assert!(LabelSet::Coarse.index_of("fly").unwrap_err().contains("walk, run"));
+        assert_eq!(LabelSet::Coarse.index_of("lift_dumbbell_left_hand"), Ok(5));
     }
 }
