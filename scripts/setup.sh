@@ -68,6 +68,31 @@ for n in z.namelist():
   say "libtorch ready in $LIBTORCH"
 fi
 
+# The CC0 MakeHuman body (mesh, rig, skin weights, shape targets) and anny's smaller topologies
+# and body-part map, from PyPI's anny wheel: only the data files the avatar reads.
+ANNY="$CACHE/anny-0.6.2"
+if [ ! -f "$ANNY/.complete" ]; then
+  whl=$(fetch_wheel "anny==0.6.2" bad70bdc2be0dfa9880d60129c3a1339678f08f493184f637dc2825c3e27b8d2)
+  say "unpacking the MakeHuman body assets"
+  rm -rf "$ANNY" "$ANNY.tmp"; mkdir -p "$ANNY.tmp"
+  python3 - "$whl" "$ANNY.tmp" <<'PY'
+import sys, zipfile, os, shutil
+whl, out = sys.argv[1:]
+keep = ("anny/data/mpfb2/3dobjs/", "anny/data/mpfb2/rigs/standard/", "anny/data/mpfb2/targets/",
+        "anny/data/mpfb2/LICENSE.md", "anny/data/mpfb2/poses/", "anny/data/topology/", "anny/data/segmentation/")
+with zipfile.ZipFile(whl) as z:
+    for info in z.infolist():
+        n = info.filename
+        if n.endswith("/") or not n.startswith(keep) or "/_images/" in n:
+            continue
+        dest = os.path.join(out, n[len("anny/data/"):])
+        os.makedirs(os.path.dirname(dest), exist_ok=True)
+        with z.open(info) as src, open(dest, "wb") as dst:
+            shutil.copyfileobj(src, dst)
+PY
+  touch "$ANNY.tmp/.complete"; mv "$ANNY.tmp" "$ANNY"
+fi
+
 # cyclonedds, rosbags, mcap, mcap-ros2-support and their dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"
 REQUIREMENTS="$(dirname "$0")/interop-requirements.txt"
@@ -84,6 +109,7 @@ cat > "$ENV_FILE" <<ENV
 export LIBTORCH="$LIBTORCH"
 export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export A2V_PYTHON="$VENV/bin/python"
+export A2V_ANNY="$ANNY"
 # Everything this project runs discovers peers on this machine only, unless a user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 ENV

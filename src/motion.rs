@@ -54,6 +54,10 @@ pub struct TrainArgs {
     /// Adam learning rate (the paper's is 2e-4).
     #[arg(long, default_value_t = 2e-4)]
     lr: f64,
+    /// GLMI's trajectory alignment loss: `norm` (‖V − V̂‖₂, as the paper writes it) or
+    /// `squared` (‖V − V̂‖₂²).
+    #[arg(long, default_value = "norm")]
+    align_loss: String,
     #[command(flatten)]
     data: DatasetArg,
     #[arg(long)]
@@ -69,6 +73,7 @@ pub fn train(args: TrainArgs, stop: impl Fn() -> bool) -> Result<()> {
     let mut options = train::TrainOptions::paper(variant, args.iterations, args.batch);
     options.seed = args.seed;
     options.lr = args.lr;
+    options.align_loss = train::AlignLoss::parse(&args.align_loss)?;
     options.labels = args.data.labels.clone();
     options.dataset = args.data.dataset.clone();
     eprintln!("training {} on {} clips of the {} dataset", variant.name(), train_clips.len(), options.dataset);

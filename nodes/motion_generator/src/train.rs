@@ -30,6 +30,8 @@ pub struct TrainOptions {
     pub kl_start: f64,
     pub kl_end: f64,
     pub align: f64,
+    #[serde(default)]
+    pub align_loss: AlignLoss,
     pub checkpoint_every: usize,
     pub dataset: String,
 }
@@ -49,6 +51,7 @@ impl TrainOptions {
             kl_start: 0.001,
             kl_end: 0.01,
             align: 10.0,
+            align_loss: AlignLoss::Norm,
             checkpoint_every: 250,
             dataset: "synthetic".into(),
         }
@@ -56,6 +59,27 @@ impl TrainOptions {
 
     pub fn label_set(&self) -> LabelSet {
         if self.labels == "fine" { LabelSet::Fine } else { LabelSet::Coarse }
+    }
+}
+
+/// GLMI's trajectory alignment loss per step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlignLoss {
+    /// ‖V − V̂‖₂, as the paper writes it.
+    #[default]
+    Norm,
+    /// ‖V − V̂‖₂², whose gradient fades as the velocity fits.
+    Squared,
+}
+
+impl AlignLoss {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "norm" => Ok(AlignLoss::Norm),
+            "squared" => Ok(AlignLoss::Squared),
+            other => anyhow::bail!("unknown align loss '{other}'; valid: norm, squared"),
+        }
     }
 }
 
@@ -149,7 +173,8 @@ pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, label
         }
         if let Some(v) = &out.velocity {
             let root = real.narrow(1, 0, 3);
-            align = align + (v - (&root - &previous_root)).pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float).sqrt().mean(Kind::Float);
+            let squared = (v - (&root - &previous_root)).pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float);
+            align = align + if opts.align_loss == AlignLoss::Squared { squared.mean(Kind::Float) } else { squared.sqrt().mean(Kind::Float) };
             previous_root = root;
         }
         previous = &forced * &real + (1.0 - &forced) * out.joints.detach();

@@ -1,0 +1,240 @@
+//! As-rigid-as-possible deformation (Sorkine & Alexa 2007) towards control targets, as the
+//! paper deforms its body (Eq. L_def): minimise
+//!
+//! E(R, x) = Σ_i Σ_{j∈N(i)} w_ij ‖(x_i − x_j) − R_i (p_i − p_j)‖² + Σ_i μ_i ‖x_i − t_i‖²
+//!
+//! with cotangent weights w_ij, rest positions p, targets t (the skinned body plus its
+//! displacement map) and per-vertex target weights μ_i. Local step: each R_i is the rotation
+//! nearest to Σ_j w_ij (x_i − x_j)(p_i − p_j)ᵀ; global step: (2L + diag μ) x =
+//! Σ_j w_ij (R_i + R_j)(p_i − p_j) + μ t, whose matrix does not change, so it is factored once
+//! and each step is one pair of triangular solves.
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+use crate::sparse::{nested_dissection, Cholesky, Symmetric};
+
+pub struct Arap {
+    rest: Vec<Vector3<f64>>,
+    /// Neighbours of each vertex in compressed rows: (j, w_ij, p_i − p_j).
+    row_start: Vec<usize>,
+    neighbours: Vec<(u32, f64, Vector3<f64>)>,
+    target_weights: Vec<f64>,
+    factor: Cholesky,
+    /// The last local step's rotations: the next frame starts its rotation fits from them.
+    rotations: Vec<UnitQuaternion<f64>>,
+    rhs: Vec<Vector3<f64>>,
+    work: Vec<Vector3<f64>>,
+}
+
+impl Arap {
+    /// Precomputes weights and factors the global step's matrix. `target_weights` (μ, one per
+    /// vertex, ≥ 0) must pin at least one vertex of every connected piece.
+    pub fn new(rest: &[Vector3<f64>], triangles: &[[u32; 3]], target_weights: Vec<f64>) -> Result<Self, String> {
+        let n = rest.len();
+        if target_weights.len() != n {
+            return Err(format!("{} target weights for {n} vertices", target_weights.len()));
+        }
+        let weights = cotangent_weights(rest, triangles)?;
+        let mut off: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        for &((i, j), w) in &weights {
+            off[i].push((j, w));
+            off[j].push((i, w));
+        }
+        let mut row_start = vec![0];
+        let mut neighbours = Vec::new();
+        for (i, row) in off.iter().enumerate() {
+            neighbours.extend(row.iter().map(|&(j, w)| (j as u32, w, rest[i] - rest[j])));
+            row_start.push(neighbours.len());
+        }
+        let matrix = Symmetric {
+            diagonal: (0..n).map(|i| 2.0 * off[i].iter().map(|e| e.1).sum::<f64>() + target_weights[i]).collect(),
+            off_diagonal: off.iter().map(|row| row.iter().map(|&(j, w)| (j, -2.0 * w)).collect()).collect(),
+        };
+        let factor = Cholesky::factor(&matrix, nested_dissection(rest, &matrix.off_diagonal))
+            .map_err(|e| format!("ARAP system: {e} (are there mesh pieces without target weight?)"))?;
+        Ok(Arap { rest: rest.to_vec(), row_start, neighbours, target_weights, factor, rotations: vec![UnitQuaternion::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
+    }
+
+    pub fn len(&self) -> usize {
+        self.rest.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rest.is_empty()
+    }
+
+    /// Entries of the Cholesky factor (its memory and the solve's cost).
+    pub fn factor_entries(&self) -> usize {
+        self.factor.factor_entries()
+    }
+
+    /// `iterations` local/global steps from `x` (the warm start, e.g. the skinned body) towards
+    /// `targets`; `x` holds the result.
+    pub fn deform(&mut self, x: &mut [Vector3<f64>], targets: &[Vector3<f64>], iterations: usize) {
+        for _ in 0..iterations {
+            self.local_step(x);
+            self.global_step(x, targets);
+        }
+    }
+
+    fn local_step(&mut self, x: &[Vector3<f64>]) {
+        for i in 0..self.rest.len() {
+            let mut covariance = Matrix3::zeros();
+            for &(j, w, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
+                covariance += (x[i] - x[j as usize]) * (e * w).transpose();
+            }
+            nearest_rotation(&covariance, &mut self.rotations[i]);
+        }
+    }
+
+    fn global_step(&mut self, x: &mut [Vector3<f64>], targets: &[Vector3<f64>]) {
+        let rotations: Vec<Matrix3<f64>> = self.rotations.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
+        for i in 0..self.rest.len() {
+            let mut b = targets[i] * self.target_weights[i];
+            for &(j, w, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
+                b += (rotations[i] + rotations[j as usize]) * (e * w);
+            }
+            self.rhs[i] = b;
+        }
+        self.factor.solve(&self.rhs, x, &mut self.work);
+    }
+
+    /// E(R, x) with each R_i the exact optimum for `x` (by SVD), for tests and diagnostics.
+    pub fn energy(&self, x: &[Vector3<f64>], targets: &[Vector3<f64>]) -> f64 {
+        let mut total = 0.0;
+        for i in 0..self.rest.len() {
+            let edges = &self.neighbours[self.row_start[i]..self.row_start[i + 1]];
+            let covariance: Matrix3<f64> = edges.iter().map(|&(j, w, e)| (x[i] - x[j as usize]) * (e * w).transpose()).sum();
+            let r = polar_rotation(&covariance);
+            total += edges.iter().map(|&(j, w, e)| w * (x[i] - x[j as usize] - r * e).norm_squared()).sum::<f64>();
+            total += self.target_weights[i] * (x[i] - targets[i]).norm_squared();
+        }
+        total
+    }
+}
+
+/// Cotangent weights (cot α + cot β)/2 of every edge, clamped to a small positive floor: the
+/// local step's rotation fit is only a least-squares fit for non-negative weights.
+fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<((usize, usize), f64)>, String> {
+    let mut sums: std::collections::HashMap<(usize, usize), f64> = std::collections::HashMap::new();
+    for t in triangles {
+        let t = t.map(|i| i as usize);
+        if t.iter().any(|&i| i >= p.len()) {
+            return Err(format!("triangle {t:?} names a vertex beyond the {}", p.len()));
+        }
+        for k in 0..3 {
+            let (o, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+            let (u, v) = (p[a] - p[o], p[b] - p[o]);
+            let cot = u.dot(&v) / u.cross(&v).norm().max(1e-12);
+            *sums.entry((a.min(b), a.max(b))).or_default() += 0.5 * cot;
+        }
+    }
+    let mean = sums.values().map(|w| w.abs()).sum::<f64>() / sums.len().max(1) as f64;
+    let mut weights: Vec<_> = sums.into_iter().map(|(e, w)| (e, w.max(1e-3 * mean))).collect();
+    weights.sort_unstable_by_key(|e| e.0);
+    Ok(weights)
+}
+
+/// The rotation R maximising tr(Rᵀ A), refined from `q` in place (Müller et al. 2016,
+/// "A robust method to extract the rotational part of deformations"): a few cheap steps when
+/// warm-started from the last fit, instead of an SVD per vertex.
+fn nearest_rotation(a: &Matrix3<f64>, q: &mut UnitQuaternion<f64>) {
+    for _ in 0..20 {
+        let r = q.to_rotation_matrix();
+        let r = r.matrix();
+        let torque = r.column(0).cross(&a.column(0)) + r.column(1).cross(&a.column(1)) + r.column(2).cross(&a.column(2));
+        let alignment = r.column(0).dot(&a.column(0)) + r.column(1).dot(&a.column(1)) + r.column(2).dot(&a.column(2));
+        let omega = torque / (alignment.abs() + 1e-12);
+        let angle = omega.norm();
+        if angle < 1e-8 {
+            break;
+        }
+        *q = UnitQuaternion::from_scaled_axis(omega) * *q;
+    }
+}
+
+/// The same rotation by SVD (with the reflection case handled).
+fn polar_rotation(a: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = a.svd(true, true);
+    let (u, v_t) = (svd.u.unwrap(), svd.v_t.unwrap());
+    let mut r = u * v_t;
+    if r.determinant() < 0.0 {
+        let mut fix = Matrix3::identity();
+        fix[(2, 2)] = -1.0;
+        r = u * fix * v_t;
+    }
+    Rotation3::from_matrix_unchecked(r).into_inner()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn warm_started_rotation_fit_matches_the_svd() {
+        let truth = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
+        let a = truth.matrix() * Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.5, 0.2, 0.0, 0.2, 0.7);
+        let mut q = UnitQuaternion::identity();
+        nearest_rotation(&a, &mut q);
+        // From cold (the identity) it converges linearly; warm starts need a step or two.
+        assert!((q.to_rotation_matrix().matrix() - polar_rotation(&a)).norm() < 1e-5);
+    }
+
+    /// A bar of quads bent by its targets: energy never rises, and a rigidly moved body is
+    /// reproduced exactly.
+    #[test]
+    fn energy_never_increases_and_rigid_motions_are_exact() {
+        let (w, h) = (12usize, 3usize);
+        let mut rest = Vec::new();
+        for z in 0..2 {
+            for y in 0..h {
+                for x in 0..w {
+                    rest.push(Vector3::new(x as f64 * 0.1, y as f64 * 0.1, z as f64 * 0.1));
+                }
+            }
+        }
+        let id = |x: usize, y: usize, z: usize| (z * h + y) * w + x;
+        let mut tris = Vec::new();
+        for z in 0..2 {
+            for y in 0..h - 1 {
+                for x in 0..w - 1 {
+                    let [a, b, c, d] = [id(x, y, z), id(x + 1, y, z), id(x + 1, y + 1, z), id(x, y + 1, z)].map(|v| v as u32);
+                    tris.push([a, b, c]);
+                    tris.push([a, c, d]);
+                }
+            }
+        }
+        for y in 0..h - 1 {
+            for x in 0..w - 1 {
+                let [a, b, c, d] = [id(x, y, 0), id(x + 1, y, 0), id(x, y, 1), id(x + 1, y, 1)].map(|v| v as u32);
+                tris.push([a, b, d]);
+                tris.push([a, d, c]);
+            }
+        }
+        let mut mu = vec![0.0; rest.len()];
+        for v in 0..rest.len() {
+            if v % w == 0 || v % w == w - 1 {
+                mu[v] = 10.0;
+            }
+        }
+        let mut arap = Arap::new(&rest, &tris, mu).unwrap();
+        // Bend: the right end turned 90° about z through the bar's middle, the left end kept.
+        let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let middle = Vector3::new(0.55, 0.0, 0.0);
+        let targets: Vec<_> = rest.iter().map(|p| if p.x > 0.55 { middle + turn * (p - middle) } else { *p }).collect();
+        let mut x = targets.clone();
+        let mut last = arap.energy(&x, &targets);
+        for _ in 0..10 {
+            arap.deform(&mut x, &targets, 1);
+            let e = arap.energy(&x, &targets);
+            assert!(e <= last * (1.0 + 1e-9) + 1e-12, "energy rose from {last} to {e}");
+            last = e;
+        }
+        let motion = nalgebra::Isometry3::new(Vector3::new(0.3, -1.0, 2.0), Vector3::new(0.2, 0.5, -0.4));
+        let moved: Vec<_> = rest.iter().map(|p| motion * nalgebra::Point3::from(*p)).map(|p| p.coords).collect();
+        let mut x = moved.clone();
+        arap.deform(&mut x, &moved, 3);
+        let worst = x.iter().zip(&moved).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(worst < 1e-5, "rigid motion reproduced to {worst} m");
+    }
+}

@@ -1,0 +1,10 @@
+//! motion2video's body (the paper's Step Two up to rendering): the MakeHuman template, skinning
+//! and as-rigid-as-possible deformation, retargeting from the motion skeleton's URDF, and the
+//! avatar node.
+
+pub mod obj;
+pub mod sparse;
+pub mod body;
+pub mod nearest;
+pub mod skin;
+pub mod arap;
