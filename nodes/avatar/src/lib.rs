@@ -8,3 +8,6 @@ pub mod body;
 pub mod nearest;
 pub mod skin;
 pub mod arap;
+pub mod urdf;
+pub mod retarget;
+pub mod deform;
