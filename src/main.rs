@@ -10,6 +10,7 @@ use a2v_recorder::{info, node as recorder, play, record, reindex, BagOptions, Ch
 use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
+mod avatar;
 mod bench;
 mod motion;
 
@@ -59,6 +60,9 @@ enum Command {
     Generate(motion::GenerateArgs),
     /// The paper's evaluation: FID, accuracy, diversity, multimodality (and foot skating), as a table.
     Eval(motion::EvalArgs),
+    /// The avatar: pose the body by a motion and look at it.
+    #[command(subcommand)]
+    Avatar(avatar::AvatarCommand),
     /// Measure the figures of docs/BENCHMARKS.md on this machine.
     Bench {
         #[command(subcommand)]
@@ -160,6 +164,7 @@ fn kinds() -> Vec<NodeKind> {
     vec![
         NodeKind { exec: "recorder", description: "records topics to a rosbag2 MCAP bag", params: recorder::recorder_params, run: |n| Box::pin(recorder::run_recorder(n)) },
         NodeKind { exec: "motion_generator", description: "streams generated motions as joint states and tf", params: a2v_motion_generator::node::params, run: |n| Box::pin(a2v_motion_generator::node::run(n)) },
+        NodeKind { exec: "avatar", description: "poses the body by the joint states and publishes its deformed mesh", params: a2v_avatar::node::params, run: |n| Box::pin(a2v_avatar::node::run(n)) },
         NodeKind { exec: "player", description: "plays a rosbag2 MCAP bag", params: recorder::player_params, run: |n| Box::pin(recorder::run_player(n)) },
     ]
 }
@@ -226,6 +231,7 @@ async fn run(cli: Cli) -> Result<()> {
         Command::TrainClassifier(args) => tokio::task::spawn_blocking(move || motion::train_classifier(args)).await?,
         Command::Generate(args) => motion::generate(args),
         Command::Eval(args) => tokio::task::spawn_blocking(move || motion::eval(args)).await?,
+        Command::Avatar(command) => tokio::task::spawn_blocking(move || avatar::run(command)).await?,
         Command::Bench { command } => match command {
             BenchCommand::Dds { seconds, stagger } => {
                 let repo = std::env::current_dir()?;

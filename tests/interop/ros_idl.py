@@ -18,7 +18,7 @@ os.environ['CYCLONEDDS_URI'] = (
 
 from cyclonedds.core import Policy, Qos  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float64, int32, int64, sequence, uint8, uint32, uint64  # noqa: E402
+from cyclonedds.idl.types import float32, float64, int32, int64, sequence, uint8, uint32, uint64  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 
@@ -128,7 +128,98 @@ class MotionClipInfo(IdlStruct, typename='action2video_msgs::msg::dds_::MotionCl
     is_transition: bool
 
 
+@dataclass
+class ColorRGBA(IdlStruct, typename='std_msgs::msg::dds_::ColorRGBA_'):
+    r: float32
+    g: float32
+    b: float32
+    a: float32
+
+
+@dataclass
+class DeformedMesh(IdlStruct, typename='action2video_msgs::msg::dds_::DeformedMesh_'):
+    header: Header
+    topology_id: uint32
+    positions: sequence[float32]
+    normals: sequence[float32]
+
+
+@dataclass
+class AvatarTopology(IdlStruct, typename='action2video_msgs::msg::dds_::AvatarTopology_'):
+    header: Header
+    topology_id: uint32
+    vertex_count: uint32
+    triangles: sequence[uint32]
+    uvs: sequence[float32]
+    colors: sequence[ColorRGBA]
+    texture: Image
+
+
+@dataclass
+class Point(IdlStruct, typename='geometry_msgs::msg::dds_::Point_'):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename='geometry_msgs::msg::dds_::Pose_'):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class Duration(IdlStruct, typename='builtin_interfaces::msg::dds_::Duration_'):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class CompressedImage(IdlStruct, typename='sensor_msgs::msg::dds_::CompressedImage_'):
+    header: Header
+    format: str
+    data: sequence[uint8]
+
+
+@dataclass
+class UVCoordinate(IdlStruct, typename='visualization_msgs::msg::dds_::UVCoordinate_'):
+    u: float32
+    v: float32
+
+
+@dataclass
+class MeshFile(IdlStruct, typename='visualization_msgs::msg::dds_::MeshFile_'):
+    filename: str
+    data: sequence[uint8]
+
+
+@dataclass
+class Marker(IdlStruct, typename='visualization_msgs::msg::dds_::Marker_'):
+    header: Header
+    ns: str
+    id: int32
+    type: int32
+    action: int32
+    pose: Pose
+    scale: Vector3
+    color: ColorRGBA
+    lifetime: Duration
+    frame_locked: bool
+    points: sequence[Point]
+    colors: sequence[ColorRGBA]
+    texture_resource: str
+    texture: CompressedImage
+    uv_coordinates: sequence[UVCoordinate]
+    text: str
+    mesh_resource: str
+    mesh_file: MeshFile
+    mesh_use_embedded_materials: bool
+
+
 TYPES = {
+    'action2video_msgs/msg/DeformedMesh': DeformedMesh,
+    'action2video_msgs/msg/AvatarTopology': AvatarTopology,
+    'visualization_msgs/msg/Marker': Marker,
     'sensor_msgs/msg/JointState': JointState,
     'tf2_msgs/msg/TFMessage': TFMessage,
     'sensor_msgs/msg/Image': Image,

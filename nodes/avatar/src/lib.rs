@@ -11,3 +11,7 @@ pub mod arap;
 pub mod urdf;
 pub mod retarget;
 pub mod deform;
+pub mod avatar;
+pub mod ros;
+pub mod node;
+pub mod preview;

@@ -56,7 +56,8 @@ pub async fn run(mut node: Node) -> Result<()> {
     let spec = ClipSpec { action: p.str("action").to_owned(), seed: p.i64("seed") as u64, length: positive("length")?, bone_scale: p.f64("bone_scale") };
     let mut stream = MotionStream::new(model, options.label_set(), spec, p.bool("loop")).map_err(anyhow::Error::msg)?;
     let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
-    let frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
+    let mut frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
+    let mut grounded = false;
     let out = Outputs {
         description: node.publisher("robot_description", qos::latched())?,
         joints: node.publisher("joint_states", qos::reliable())?,
@@ -90,6 +91,12 @@ pub async fn run(mut node: Node) -> Result<()> {
                 let n = ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64;
                 let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
                 let Some(frame) = stream.next_frame() else { continue };
+                if !grounded {
+                    // Stand the stream's first pose on z = 0 (its lowest joint), so the
+                    // skeleton walks on RViz's grid and bodies posed from it on the ground.
+                    frames.origin.z = -ros::lowest_joint_height(stream.skeleton(), &frame);
+                    grounded = true;
+                }
                 let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &model_name, &stamp);
                 out.send(messages).await?;
                 body = new_body.or(body);
@@ -139,8 +146,10 @@ impl Outputs {
         if let Some(info) = m.clip_info {
             self.clip_info.async_publish(info).await.map_err(failed("clip_info"))?;
         }
-        self.joints.async_publish(m.joints).await.map_err(failed("joint_states"))?;
+        // The root's transform first: a listener posing a body from the joint state then
+        // already has the root of the same stamp.
         self.tf.async_publish(m.tf).await.map_err(failed("/tf"))?;
+        self.joints.async_publish(m.joints).await.map_err(failed("joint_states"))?;
         Ok(())
     }
 }

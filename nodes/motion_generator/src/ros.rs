@@ -53,6 +53,11 @@ pub fn static_transforms(skeleton: &Skeleton, lengths: &[f64], frames: &Frames, 
     TFMessage { transforms }
 }
 
+/// The height (ROS z) of a pose's lowest joint.
+pub fn lowest_joint_height(skeleton: &Skeleton, frame: &Frame) -> f64 {
+    frame.positions.iter().map(|p| (skeleton.ros_from_skeleton * p).z).fold(f64::INFINITY, f64::min)
+}
+
 /// The joint state and moving transforms of one pose.
 pub fn pose_messages(skeleton: &Skeleton, frame: &Frame, frames: &Frames, stamp: &Time) -> (JointState, TFMessage) {
     let lie = fk::inverse(skeleton, &frame.positions);

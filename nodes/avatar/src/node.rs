@@ -1,0 +1,129 @@
+//! The avatar node: hears the skeleton (robot_description, latched), its joint states and its
+//! root on /tf; publishes the deformed body on avatar/mesh (stamped like the joint state that
+//! posed it), the latched avatar/topology, and an RViz marker at its own rate.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use a2v_graph::{qos, Node, ParamSpec};
+use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
+use a2v_msgs::builtin_interfaces::Time;
+use a2v_msgs::sensor_msgs::JointState;
+use a2v_msgs::std_msgs::{self, Header};
+use a2v_msgs::tf2_msgs::TFMessage;
+use a2v_msgs::visualization_msgs::Marker;
+use anyhow::{Context as _, Result};
+use futures::StreamExt;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use crate::avatar::Avatar;
+use crate::body::{assets_dir, Body, Resolution};
+use crate::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
+
+pub fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("resolution", "full", "body mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc"),
+        ParamSpec::new("deformation", "arap", "arap (as rigid as possible towards the skinned body) or lbs (linear blend skinning)"),
+        ParamSpec::new("arap_iterations", 2i64, "ARAP local/global iterations per frame"),
+        ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
+        ParamSpec::new("frame_prefix", "", "the skeleton's tf frame prefix (its generator's frame_prefix), to find its root on /tf"),
+        ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second at most (0: none); each carries the whole mesh"),
+    ]
+}
+
+/// Root transforms heard on /tf, newest last: a joint state takes the one with its stamp.
+struct Roots {
+    child: String,
+    recent: VecDeque<(Time, String, Isometry3<f64>)>,
+}
+
+impl Roots {
+    fn hear(&mut self, tf: &TFMessage) {
+        for t in tf.transforms.iter().filter(|t| t.child_frame_id == self.child) {
+            let (v, q) = (&t.transform.translation, &t.transform.rotation);
+            let rotation = UnitQuaternion::try_new(Quaternion::new(q.w, q.x, q.y, q.z), 1e-9).unwrap_or_default();
+            self.recent.push_back((t.header.stamp.clone(), t.header.frame_id.clone(), Isometry3::from_parts(Translation3::new(v.x, v.y, v.z), rotation)));
+            if self.recent.len() > 64 {
+                self.recent.pop_front();
+            }
+        }
+    }
+
+    /// (world frame, root pose) at `stamp`, else the newest; the skeleton's own frame at the
+    /// origin before any is heard.
+    fn at(&self, stamp: &Time) -> (String, Isometry3<f64>) {
+        let found = self.recent.iter().rev().find(|r| r.0 == *stamp).or(self.recent.back());
+        found.map(|r| (r.1.clone(), r.2)).unwrap_or_else(|| (self.child.clone(), Isometry3::identity()))
+    }
+}
+
+pub async fn run(mut node: Node) -> Result<()> {
+    let p = node.params().clone();
+    let resolution = Resolution::parse(p.str("resolution"))?;
+    let iterations = usize::try_from(p.i64("arap_iterations")).ok().filter(|&i| i > 0).context("arap_iterations must be positive")?;
+    let method = Method::parse(p.str("deformation"), iterations)?;
+    let body = Body::load(&assets_dir()?, resolution)?;
+    let deformer = Deformer::new(&body, method, p.f64("target_weight"))?;
+    let mut avatar = Avatar::new(body, deformer);
+    let marker_period = match p.f64("marker_rate") {
+        r if r > 0.0 && r.is_finite() => Some(Duration::from_secs_f64(1.0 / r)),
+        _ => None,
+    };
+    let topology_id = 1;
+    let mesh_out = node.publisher::<DeformedMesh>("avatar/mesh", qos::reliable())?;
+    let topology_out = node.publisher::<AvatarTopology>("avatar/topology", qos::latched())?;
+    let marker_out = node.publisher::<Marker>("avatar/marker", qos::reliable())?;
+    let descriptions = node.subscription::<std_msgs::String>("robot_description", qos::latched())?;
+    let joints = node.subscription::<JointState>("joint_states", qos::reliable())?;
+    let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
+    let (mut descriptions, mut joints, mut tf) = (std::pin::pin!(descriptions.async_stream()), std::pin::pin!(joints.async_stream()), std::pin::pin!(tf.async_stream()));
+    let mut roots = Roots { child: format!("{}base_link", p.str("frame_prefix")), recent: VecDeque::new() };
+    let colors = vec![crate::ros::UNTEXTURED; avatar.body.render.source.len()];
+    let mut last_marker: Option<Instant> = None;
+    let mut topology_sent = false;
+    node.info(format!("avatar of {} vertices ({}), deformed by {method:?}; waiting for robot_description", avatar.body.positions.len(), resolution.name()));
+    let shutdown = node.shutdown().clone();
+    loop {
+        tokio::select! {
+            // In this order: a frame's root transform (on /tf) before its joint state.
+            biased;
+            _ = shutdown.requested() => break,
+            description = descriptions.next() => match description {
+                Some(Ok((d, _))) => match avatar.set_description(&d.data) {
+                    Ok(name) => node.info(format!("retargeting from robot '{name}'")),
+                    Err(e) => node.error(format!("cannot drive the avatar from this robot_description: {e:#}")),
+                },
+                Some(Err(e)) => node.warn(format!("dropped an unreadable robot_description: {e:?}")),
+                None => {}
+            },
+            message = tf.next() => if let Some(Ok((message, _))) = message { roots.hear(&message) },
+            state = joints.next() => match state {
+                Some(Ok((state, _))) => {
+                    let (world, root) = roots.at(&state.header.stamp);
+                    let header = Header { stamp: state.header.stamp.clone(), frame_id: world };
+                    let deformed = match avatar.pose(&state.name, &state.position, &root) {
+                        Ok(d) => d.to_vec(),
+                        Err(why) => {
+                            node.warn(format!("skipped a joint state: {why}"));
+                            continue;
+                        }
+                    };
+                    if !topology_sent {
+                        topology_out.async_publish(crate::ros::topology(&avatar.body, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/topology: {e:?}"))?;
+                        topology_sent = true;
+                    }
+                    mesh_out.async_publish(crate::ros::mesh(&avatar.body, &deformed, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/mesh: {e:?}"))?;
+                    if let Some(period) = marker_period {
+                        if last_marker.is_none_or(|t| t.elapsed() >= period) {
+                            last_marker = Some(Instant::now());
+                            marker_out.async_publish(crate::ros::marker(&avatar.body, &deformed, &colors, header)).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/marker: {e:?}"))?;
+                        }
+                    }
+                }
+                Some(Err(e)) => node.warn(format!("dropped an unreadable joint state: {e:?}")),
+                None => {}
+            },
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! The avatar as ROS messages: the latched topology (triangles, UVs, colours, texture), one
+//! DeformedMesh per pose, and a visualization_msgs/Marker TRIANGLE_LIST for RViz and Foxglove.
+
+use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
+use a2v_msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3 as RosVector3};
+use a2v_msgs::std_msgs::{ColorRGBA, Header};
+use a2v_msgs::visualization_msgs::Marker;
+use nalgebra::Vector3;
+
+use crate::body::Body;
+use crate::skin::normals;
+
+/// The colour of a body without a texture (a light skin tone, linear sRGB-encoded 0–1).
+pub const UNTEXTURED: ColorRGBA = ColorRGBA { r: 0.80, g: 0.62, b: 0.52, a: 1.0 };
+
+pub fn topology(body: &Body, id: u32, header: Header) -> AvatarTopology {
+    let render = &body.render;
+    AvatarTopology {
+        header,
+        topology_id: id,
+        vertex_count: render.source.len() as u32,
+        triangles: render.triangles.iter().flatten().copied().collect(),
+        uvs: render.uvs.iter().flatten().copied().collect(),
+        colors: vec![UNTEXTURED; render.source.len()],
+        texture: Default::default(),
+    }
+}
+
+/// Positions and normals of the render vertices (seams split) from the body's deformed
+/// vertices.
+pub fn mesh(body: &Body, deformed: &[Vector3<f64>], id: u32, header: Header) -> DeformedMesh {
+    let n = normals(deformed, &body.triangles);
+    let flat = |v: &[Vector3<f64>]| body.render.source.iter().flat_map(|&s| { let p = v[s as usize]; [p.x as f32, p.y as f32, p.z as f32] }).collect();
+    DeformedMesh { header, topology_id: id, positions: flat(deformed), normals: flat(&n) }
+}
+
+pub fn marker(body: &Body, deformed: &[Vector3<f64>], colors: &[ColorRGBA], header: Header) -> Marker {
+    let corners = body.render.triangles.iter().flatten();
+    Marker {
+        header,
+        ns: "avatar".into(),
+        id: 0,
+        r#type: Marker::TRIANGLE_LIST,
+        action: Marker::ADD,
+        pose: Pose { position: Point::default(), orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } },
+        scale: RosVector3 { x: 1.0, y: 1.0, z: 1.0 },
+        color: UNTEXTURED,
+        points: corners.clone().map(|&r| deformed[body.render.source[r as usize] as usize]).map(|p| Point { x: p.x, y: p.y, z: p.z }).collect(),
+        colors: corners.map(|&r| colors[r as usize].clone()).collect(),
+        ..Default::default()
+    }
+}
