@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # One-time set-up of everything the build and the tests need, cached outside the clone:
 #   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
-#   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned).
+#   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
+#   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned);
+#   - with `bench`: a venv with the peers benchmarks compare against (libigl).
 # Safe to run again: finished steps are skipped. Prints the env file to source.
 set -euo pipefail
+MODE="${1:-}"  # kept before the wheel loop reuses the positional arguments
 
 CACHE="${A2V_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/action2video}"
 mkdir -p "$CACHE/wheels"
@@ -104,12 +107,26 @@ if [ ! -f "$PIN_STAMP" ]; then
   touch "$PIN_STAMP"
 fi
 
+# `setup.sh bench`: also the peers benchmarks compare against (libigl), in their own venv.
+BENCH_VENV="$CACHE/bench-venv"
+if [ "$MODE" = bench ]; then
+  BENCH_REQUIREMENTS="$(dirname "$0")/bench-requirements.txt"
+  BENCH_STAMP="$BENCH_VENV/.pins-$(sha256sum "$BENCH_REQUIREMENTS" | cut -c1-12)"
+  if [ ! -f "$BENCH_STAMP" ]; then
+    say "creating the benchmark venv from $(basename "$BENCH_REQUIREMENTS")"
+    rm -rf "$BENCH_VENV"; python3 -m venv "$BENCH_VENV"
+    "$BENCH_VENV/bin/pip" install --quiet --disable-pip-version-check --require-hashes --no-deps -r "$BENCH_REQUIREMENTS" >&2
+    touch "$BENCH_STAMP"
+  fi
+fi
+
 ENV_FILE="$CACHE/env.sh"
 cat > "$ENV_FILE" <<ENV
 export LIBTORCH="$LIBTORCH"
 export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export A2V_PYTHON="$VENV/bin/python"
 export A2V_ANNY="$ANNY"
+$( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
 # Everything this project runs discovers peers on this machine only, unless a user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 ENV

@@ -2,12 +2,12 @@
 //! HumanAct12 .npy) exactly as the avatar node does from the generator's messages, and draws a
 //! contact sheet of front and side views.
 
-use std::collections::HashMap;
 use std::path::PathBuf;
 
 use a2v_avatar::body::{assets_dir, Body, Resolution};
 use a2v_avatar::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
 use a2v_avatar::retarget::{check_joint_state, Retarget};
+use a2v_avatar::skin::{self, Pose};
 use a2v_avatar::urdf::Urdf;
 use a2v_avatar::{preview, ros as avatar_ros};
 use a2v_kinematics::{urdf, Skeleton};
@@ -58,6 +58,23 @@ pub fn run(command: AvatarCommand) -> Result<()> {
     }
 }
 
+/// The rig poses of a motion, through the messages the generator publishes (grounded as it
+/// grounds its stream) and the retargeting the avatar node does.
+fn rig_poses(skeleton: &Skeleton, body: &Body, motion: &[Vec<Vector3<f64>>]) -> Result<Vec<Pose>> {
+    let urdf = Urdf::parse(&urdf::to_urdf(skeleton, &skeleton.bone_lengths(&motion[0])))?;
+    let retarget = Retarget::new(body, urdf.clone())?;
+    let frame = |index: usize| Frame { clip_id: 0, index, positions: motion[index].clone(), started: None };
+    let frames = Frames { prefix: String::new(), world: "world".into(), origin: Vector3::new(0.0, 0.0, -motion_ros::lowest_joint_height(skeleton, &frame(0))) };
+    (0..motion.len())
+        .map(|i| {
+            let (joints, tf) = motion_ros::pose_messages(skeleton, &frame(i), &frames, &Default::default());
+            let t = &tf.transforms[0].transform.translation;
+            let positions = check_joint_state(&urdf, &joints.name, &joints.position).map_err(anyhow::Error::msg)?;
+            Ok(retarget.pose(body, &positions, &Isometry3::from_parts(Translation3::new(t.x, t.y, t.z), Default::default())))
+        })
+        .collect()
+}
+
 fn pose(args: PoseArgs) -> Result<()> {
     anyhow::ensure!(args.every > 0, "--every must be positive");
     let skeleton = Skeleton::humanact12();
@@ -76,23 +93,10 @@ fn pose(args: PoseArgs) -> Result<()> {
     let turn = skeleton.facing_turn(&motion[0]);
     let motion: Vec<Vec<Vector3<f64>>> = motion.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect();
     let body = Body::load(&assets_dir()?, Resolution::parse(&args.resolution)?)?;
-    let lengths = skeleton.bone_lengths(&motion[0]);
-    let urdf = Urdf::parse(&urdf::to_urdf(&skeleton, &lengths))?;
-    let retarget = Retarget::new(&body, urdf.clone())?;
     let mut deformer = Deformer::new(&body, Method::parse(&args.deformation, args.arap_iterations)?, DEFAULT_TARGET_WEIGHT)?;
-    // The same messages the generator publishes, grounded as it grounds its stream.
-    let first = Frame { clip_id: 0, index: 0, positions: motion[0].clone(), started: None };
-    let frames = Frames { prefix: String::new(), world: "world".into(), origin: Vector3::new(0.0, 0.0, -motion_ros::lowest_joint_height(&skeleton, &first)) };
     let colors = vec![[avatar_ros::UNTEXTURED.r, avatar_ros::UNTEXTURED.g, avatar_ros::UNTEXTURED.b]; body.positions.len()];
-    let mut panels = Vec::new();
-    for (index, positions) in motion.iter().enumerate().step_by(args.every) {
-        let frame = Frame { clip_id: 0, index, positions: positions.clone(), started: None };
-        let (joints, tf) = motion_ros::pose_messages(&skeleton, &frame, &frames, &Default::default());
-        let t = &tf.transforms[0].transform.translation;
-        let joint_positions: HashMap<&str, f64> = check_joint_state(&urdf, &joints.name, &joints.position).map_err(anyhow::Error::msg)?;
-        let posed = deformer.deform(&body, &retarget.pose(&body, &joint_positions, &Isometry3::from_parts(Translation3::new(t.x, t.y, t.z), Default::default())));
-        panels.push(preview::views(posed, &body.triangles, &colors, &preview::FRONT_SIDE, args.height));
-    }
+    let frames: Vec<_> = motion.iter().step_by(args.every).cloned().collect();
+    let panels: Vec<_> = rig_poses(&skeleton, &body, &frames)?.iter().map(|pose| preview::views(deformer.deform(&body, pose), &body.triangles, &colors, &preview::FRONT_SIDE, args.height)).collect();
     let width: u32 = panels.iter().map(|p| p.width()).sum();
     let mut sheet = image::RgbImage::new(width, args.height);
     let mut x = 0;
@@ -107,4 +111,80 @@ fn pose(args: PoseArgs) -> Result<()> {
     sheet.save(&out)?;
     println!("{}", out.display());
     Ok(())
+}
+
+/// `a2v bench avatar`: per-frame LBS and ARAP on each mesh resolution, posed by a synthetic
+/// walk, one thread; then ARAP with 50 handles side by side with libigl's on the full body.
+pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
+    use std::time::Instant;
+    let skeleton = Skeleton::humanact12();
+    let clips = a2v_motion_generator::data::synthetic::generate(a2v_motion_generator::data::synthetic::DEFAULT_SEED);
+    let walk = clips.iter().find(|c| c.name.contains("walk")).expect("a synthetic walk").frames.clone();
+    let dir = assets_dir()?;
+    let mut out = String::from("| mesh | vertices | load (ms) | ARAP set-up (ms) | factor entries | LBS (ms/frame) | LBS (Hz) | ARAP 2 it. (ms/frame) | ARAP 2 it. (Hz) |\n|---|---|---|---|---|---|---|---|---|\n");
+    for resolution in [Resolution::Full, Resolution::NoToes, Resolution::Reduced10, Resolution::Reduced3] {
+        let clock = Instant::now();
+        let body = Body::load(&dir, resolution)?;
+        let load = clock.elapsed().as_secs_f64() * 1e3;
+        let poses = rig_poses(&skeleton, &body, &walk)?;
+        let clock = Instant::now();
+        let mut arap = Deformer::new(&body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?;
+        let setup = clock.elapsed().as_secs_f64() * 1e3;
+        let mut lbs = Deformer::new(&body, Method::Lbs, DEFAULT_TARGET_WEIGHT)?;
+        let per_frame = |d: &mut Deformer| {
+            d.deform(&body, &poses[0]);
+            let clock = Instant::now();
+            for k in 0..frames {
+                std::hint::black_box(d.deform(&body, &poses[k % poses.len()]));
+            }
+            clock.elapsed().as_secs_f64() * 1e3 / frames as f64
+        };
+        let (l, a) = (per_frame(&mut lbs), per_frame(&mut arap));
+        out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} | {:.0} | {a:.2} | {:.0} |\n", resolution.name(), body.positions.len(), arap.factor_entries().unwrap_or(0), 1e3 / l, 1e3 / a);
+    }
+    if let Some(python) = python {
+        out += &igl_side_by_side(python, &Body::load(&dir, Resolution::Full)?, &skeleton, &walk)?;
+    }
+    Ok(out)
+}
+
+/// Our ARAP and libigl's on the same body, handles (50 vertices pinned to their skinned
+/// positions), warm start (the skinned body) and iteration counts, in one run.
+fn igl_side_by_side(python: &str, body: &Body, skeleton: &Skeleton, walk: &[Vec<Vector3<f64>>]) -> Result<String> {
+    use std::time::Instant;
+    let pose = &rig_poses(skeleton, body, walk)?[walk.len() / 2];
+    let mut skinned = Vec::new();
+    skin::blend(body, &skin::bone_transforms(body, pose), &mut skinned);
+    let handles: Vec<usize> = (0..50).map(|k| k * body.positions.len() / 50).collect();
+    let dir = std::env::temp_dir().join(format!("a2v-bench-arap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let f64s = |v: &[Vector3<f64>]| v.iter().flat_map(|p| [p.x, p.y, p.z]).flat_map(f64::to_le_bytes).collect::<Vec<u8>>();
+    std::fs::write(dir.join("rest.f64"), f64s(&body.positions))?;
+    std::fs::write(dir.join("warm.f64"), f64s(&skinned))?;
+    std::fs::write(dir.join("triangles.i64"), body.triangles.iter().flatten().flat_map(|&i| (i as i64).to_le_bytes()).collect::<Vec<u8>>())?;
+    std::fs::write(dir.join("handles.i32"), handles.iter().flat_map(|&i| (i as i32).to_le_bytes()).collect::<Vec<u8>>())?;
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/bench/igl_arap.py");
+    let mut mu = vec![0.0; body.positions.len()];
+    handles.iter().for_each(|&h| mu[h] = 1e8);
+    let clock = Instant::now();
+    let mut arap = a2v_avatar::arap::Arap::new(&body.positions, &body.triangles, mu).map_err(anyhow::Error::msg)?;
+    let ours_setup = clock.elapsed().as_secs_f64() * 1e3;
+    let mut rows = format!("\nARAP with 50 handles on the full body ({} vertices), one thread, same run:\n\n| solver | set-up (ms) | 2 iterations (ms) | 5 iterations (ms) |\n|---|---|---|---|\n", body.positions.len());
+    let mut time = |iterations: usize| {
+        let mut best = f64::INFINITY;
+        for _ in 0..10 {
+            let mut x = skinned.clone();
+            let clock = Instant::now();
+            arap.deform(&mut x, &skinned, iterations);
+            best = best.min(clock.elapsed().as_secs_f64() * 1e3);
+        }
+        best
+    };
+    let (two, five) = (time(2), time(5));
+    rows += &format!("| a2v (Rust) | {ours_setup:.0} | {two:.1} | {five:.1} |\n");
+    let igl = std::process::Command::new(python).arg(&script).arg(&dir).env("OMP_NUM_THREADS", "1").output()?;
+    anyhow::ensure!(igl.status.success(), "{} failed: {}", script.display(), String::from_utf8_lossy(&igl.stderr));
+    rows += &String::from_utf8_lossy(&igl.stdout);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(rows)
 }

@@ -109,6 +109,15 @@ enum BenchCommand {
         #[arg(long, default_value_t = 50)]
         iterations: usize,
     },
+    /// Per-frame LBS and ARAP on each body mesh, and ARAP beside libigl's (needs the bench
+    /// venv: `bash scripts/setup.sh bench`).
+    Avatar {
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+        /// Skip the libigl comparison.
+        #[arg(long)]
+        no_igl: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -252,6 +261,11 @@ async fn run(cli: Cli) -> Result<()> {
             BenchCommand::Stream { rate, seconds, dir } => {
                 std::fs::create_dir_all(&dir)?;
                 print!("{}", tokio::task::spawn_blocking(move || bench::stream_cpu(&dir, rate, seconds)).await??);
+                Ok(())
+            }
+            BenchCommand::Avatar { frames, no_igl } => {
+                let python = (!no_igl).then(|| std::env::var("A2V_BENCH_PYTHON").context("A2V_BENCH_PYTHON is unset: run `source \"$(bash scripts/setup.sh bench)\"`, or pass --no-igl")).transpose()?;
+                println!("{}", tokio::task::spawn_blocking(move || avatar::bench(frames, python.as_deref())).await??);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {

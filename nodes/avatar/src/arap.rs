@@ -13,6 +13,11 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::sparse::{nested_dissection, Cholesky, Symmetric};
 
+/// At most this many rotation-fit steps per vertex and local step; a fit stops once its step
+/// turns by under 1e-7 rad, which takes two or three Newton steps when warm-started from the
+/// last iteration or frame (between frames of a 20 Hz motion bones turn by a few degrees).
+const ROTATION_STEPS: usize = 6;
+
 pub struct Arap {
     rest: Vec<Vector3<f64>>,
     /// Neighbours of each vertex in compressed rows: (j, w_ij, p_i − p_j).
@@ -83,7 +88,7 @@ impl Arap {
             for &(j, w, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
                 covariance += (x[i] - x[j as usize]) * (e * w).transpose();
             }
-            nearest_rotation(&covariance, &mut self.rotations[i]);
+            nearest_rotation(&covariance, &mut self.rotations[i], ROTATION_STEPS);
         }
     }
 
@@ -135,21 +140,31 @@ fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<(
     Ok(weights)
 }
 
-/// The rotation R maximising tr(Rᵀ A), refined from `q` in place (Müller et al. 2016,
-/// "A robust method to extract the rotational part of deformations"): a few cheap steps when
-/// warm-started from the last fit, instead of an SVD per vertex.
-fn nearest_rotation(a: &Matrix3<f64>, q: &mut UnitQuaternion<f64>) {
-    for _ in 0..20 {
-        let r = q.to_rotation_matrix();
-        let r = r.matrix();
-        let torque = r.column(0).cross(&a.column(0)) + r.column(1).cross(&a.column(1)) + r.column(2).cross(&a.column(2));
-        let alignment = r.column(0).dot(&a.column(0)) + r.column(1).dot(&a.column(1)) + r.column(2).dot(&a.column(2));
-        let omega = torque / (alignment.abs() + 1e-12);
-        let angle = omega.norm();
-        if angle < 1e-8 {
+/// The rotation R maximising tr(Rᵀ A), refined from `q` in place by Newton steps on SO(3):
+/// with B = A Rᵀ, the gradient of tr(Rᵀ A) under R ← exp([ω]) R is the torque vee(B − Bᵀ) and
+/// its Hessian −(tr B · I − sym B), so ω = (tr B · I − sym B)⁻¹ torque. Near the optimum that
+/// matrix has the eigenvalues σ₂+σ₃, σ₁+σ₃, σ₁+σ₂, and the steps converge quadratically even for
+/// a flat one-ring (σ₃ ≈ 0), where Müller et al.'s scalar step (2016, tr B alone) converges
+/// linearly at σ₁/(σ₁+σ₂) per step; far from it, or when the matrix is not positive definite,
+/// the scalar step is taken instead. A warm start from the last fit needs a step or two instead
+/// of an SVD per vertex; `steps` bounds the work.
+fn nearest_rotation(a: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, steps: usize) {
+    for _ in 0..steps {
+        let b = a * q.to_rotation_matrix().matrix().transpose();
+        let torque = Vector3::new(b[(2, 1)] - b[(1, 2)], b[(0, 2)] - b[(2, 0)], b[(1, 0)] - b[(0, 1)]);
+        let trace = b.trace();
+        let hessian = Matrix3::identity() * trace - (b + b.transpose()) * 0.5;
+        let omega = match hessian.cholesky() {
+            Some(c) if trace > 0.0 => c.solve(&torque),
+            _ => torque / (trace.abs() + 1e-12),
+        };
+        if omega.norm_squared() < 1e-14 {
             break;
         }
-        *q = UnitQuaternion::from_scaled_axis(omega) * *q;
+        // The turn by |ω| about ω, as the normalised first-order quaternion (1, ω/2): the same
+        // axis, an angle of 2·atan(|ω|/2) — no trigonometry.
+        let turn = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(1.0, omega.x * 0.5, omega.y * 0.5, omega.z * 0.5));
+        *q = turn * *q;
     }
 }
 
@@ -175,8 +190,8 @@ mod tests {
         let truth = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
         let a = truth.matrix() * Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.5, 0.2, 0.0, 0.2, 0.7);
         let mut q = UnitQuaternion::identity();
-        nearest_rotation(&a, &mut q);
         // From cold (the identity) it converges linearly; warm starts need a step or two.
+        nearest_rotation(&a, &mut q, 100);
         assert!((q.to_rotation_matrix().matrix() - polar_rotation(&a)).norm() < 1e-5);
     }
 
@@ -217,7 +232,7 @@ mod tests {
                 mu[v] = 10.0;
             }
         }
-        let mut arap = Arap::new(&rest, &tris, mu).unwrap();
+        let mut arap = Arap::new(&rest, &tris, mu.clone()).unwrap();
         // Bend: the right end turned 90° about z through the bar's middle, the left end kept.
         let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
         let middle = Vector3::new(0.55, 0.0, 0.0);
@@ -232,6 +247,7 @@ mod tests {
         }
         let motion = nalgebra::Isometry3::new(Vector3::new(0.3, -1.0, 2.0), Vector3::new(0.2, 0.5, -0.4));
         let moved: Vec<_> = rest.iter().map(|p| motion * nalgebra::Point3::from(*p)).map(|p| p.coords).collect();
+        let mut arap = Arap::new(&rest, &tris, mu).unwrap();
         let mut x = moved.clone();
         arap.deform(&mut x, &moved, 3);
         let worst = x.iter().zip(&moved).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);

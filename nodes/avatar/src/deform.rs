@@ -49,6 +49,11 @@ impl Deformer {
         Ok(Deformer { method, arap, skinned: Vec::new(), deformed: Vec::new() })
     }
 
+    /// Entries of ARAP's Cholesky factor, if it has one.
+    pub fn factor_entries(&self) -> Option<usize> {
+        self.arap.as_ref().map(Arap::factor_entries)
+    }
+
     /// The body's vertices in `pose`.
     pub fn deform(&mut self, body: &Body, pose: &Pose) -> &[Vector3<f64>] {
         skin::blend(body, &skin::bone_transforms(body, pose), &mut self.skinned);
