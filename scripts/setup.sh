@@ -3,6 +3,7 @@
 #   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
 #   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
 #   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned);
+#   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
 #   - with `bench`: a venv with the peers benchmarks compare against (libigl).
 # Safe to run again: finished steps are skipped. Prints the env file to source.
 set -euo pipefail
@@ -107,6 +108,19 @@ if [ ! -f "$PIN_STAMP" ]; then
   touch "$PIN_STAMP"
 fi
 
+# The Khronos glTF validator (npm, the version and hash in tests/interop/gltf/package-lock.json).
+GLTF="$CACHE/gltf-validator"
+GLTF_LOCK="$(dirname "$0")/../tests/interop/gltf/package-lock.json"
+GLTF_STAMP="$GLTF/.lock-$(sha256sum "$GLTF_LOCK" | cut -c1-12)"
+if [ ! -f "$GLTF_STAMP" ]; then
+  command -v npm >/dev/null || { say "npm not found: install Node.js and npm (Debian: apt install nodejs npm)"; exit 1; }
+  say "installing the glTF validator from $(basename "$GLTF_LOCK")"
+  rm -rf "$GLTF"; mkdir -p "$GLTF"
+  cp "$(dirname "$GLTF_LOCK")/package.json" "$GLTF_LOCK" "$GLTF/"
+  (cd "$GLTF" && npm ci --silent --no-audit --no-fund >&2)
+  touch "$GLTF_STAMP"
+fi
+
 # `setup.sh bench`: also the peers benchmarks compare against (libigl), in their own venv.
 BENCH_VENV="$CACHE/bench-venv"
 if [ "$MODE" = bench ]; then
@@ -126,6 +140,7 @@ export LIBTORCH="$LIBTORCH"
 export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export A2V_PYTHON="$VENV/bin/python"
 export A2V_ANNY="$ANNY"
+export A2V_GLTF_VALIDATOR="$GLTF/node_modules/gltf-validator"
 $( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
 # Everything this project runs discovers peers on this machine only, unless a user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"

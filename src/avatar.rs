@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use a2v_avatar::body::{assets_dir, Body, Resolution};
+use a2v_avatar::body::{assets_dir, Body, Resolution, Template};
 use a2v_avatar::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
 use a2v_avatar::retarget::{check_joint_state, Retarget};
 use a2v_avatar::skin::{self, Pose};
@@ -15,13 +15,52 @@ use a2v_motion_generator::data::humanact12;
 use a2v_motion_generator::ros::{self as motion_ros, Frames};
 use a2v_motion_generator::stream::Frame;
 use a2v_motion_generator::{sample, train};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 #[derive(clap::Subcommand)]
 pub enum AvatarCommand {
     /// Pose the body by a motion and draw every Nth frame from the front and the side.
     Pose(PoseArgs),
+    /// Build a textured, rigged avatar (.glb) from one photo of a person standing facing the
+    /// camera, and a preview PNG of it from the front, side and back.
+    Build(BuildArgs),
+    /// Render the synthetic test photo: the body with a given shape and pose in plain clothes.
+    Photo(PhotoArgs),
+}
+
+#[derive(clap::Args)]
+pub struct BuildArgs {
+    /// RGB or RGBA photo (PNG or JPEG); transparency, if any, is the person's mask.
+    #[arg(long)]
+    image: PathBuf,
+    /// A mask image of the same size, white on the person.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// OpenPose JSON (BODY_25 or COCO-18) with the person's 2D keypoints.
+    #[arg(long)]
+    keypoints: Option<PathBuf>,
+    /// The person's height in metres: one photo cannot tell size, only proportions.
+    #[arg(long)]
+    height: Option<f64>,
+    #[arg(short, long, default_value = "avatar.glb")]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub struct PhotoArgs {
+    /// Shape parameters as name=value (each in [-1, 1]), e.g. weight=0.4,shoulder_width=-0.3.
+    #[arg(long, default_value = "")]
+    shape: String,
+    /// The frontal pose angles arm_l,arm_r,leg_l,leg_r,elbow_l,elbow_r in radians.
+    #[arg(long, default_value = "0.2,0.2,0.05,0.05,0.1,0.1")]
+    pose: String,
+    #[arg(long, default_value_t = 480)]
+    width: u32,
+    #[arg(long, default_value_t = 720)]
+    height: u32,
+    #[arg(short, long, default_value = "person.png")]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -55,7 +94,53 @@ pub struct PoseArgs {
 pub fn run(command: AvatarCommand) -> Result<()> {
     match command {
         AvatarCommand::Pose(args) => pose(args),
+        AvatarCommand::Build(args) => build(args),
+        AvatarCommand::Photo(args) => photo(args),
     }
+}
+
+fn build(args: BuildArgs) -> Result<()> {
+    use a2v_avatar::{build, fit::Keypoints, gltf, photo::Photo};
+    let clock = std::time::Instant::now();
+    let photo = Photo::load(&args.image, args.mask.as_deref())?;
+    let keypoints = match &args.keypoints {
+        Some(k) => Keypoints::parse(&std::fs::read_to_string(k).with_context(|| format!("cannot read {}", k.display()))?).with_context(|| k.display().to_string())?,
+        None => Keypoints::default(),
+    };
+    let template = Template::load(&assets_dir()?, Resolution::Full)?;
+    let built = build::from_photo(&template, &photo, &keypoints, args.height, &mut |evaluations, cost| {
+        eprint!("\rfitting: {evaluations} evaluations, cost {cost:.4}, {:.1} s   ", clock.elapsed().as_secs_f64());
+    })?;
+    eprintln!();
+    std::fs::write(&args.out, gltf::write(&built.avatar)?).with_context(|| format!("cannot write {}", args.out.display()))?;
+    let preview = args.out.with_extension("png");
+    build::preview(&built.avatar, 480).save(&preview)?;
+    let f = &built.fit;
+    println!("silhouette IoU {:.3} ({:.3} before the displacement field), {} evaluations", f.iou, f.iou_shape, f.evaluations);
+    println!("texture: {} texels seen, {} in the edge band, {} recovered ({} iterations)", built.texture.seen, built.texture.band, built.texture.recovered, built.texture.iterations);
+    println!("shape: {}", f.shape.0.iter().filter(|e| *e.1 != 0.0).map(|(k, v)| format!("{k}={v:.2}")).collect::<Vec<_>>().join(", "));
+    println!("{} and {} in {:.1} s", args.out.display(), preview.display(), clock.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn photo(args: PhotoArgs) -> Result<()> {
+    use a2v_avatar::{fit, shape::Shape, synthetic};
+    let mut shape = Shape::default();
+    for entry in args.shape.split(',').filter(|e| !e.is_empty()) {
+        let (name, value) = entry.split_once('=').with_context(|| format!("--shape entry '{entry}' is not name=value"))?;
+        shape.0.insert(name.trim().to_owned(), value.trim().parse().with_context(|| format!("--shape {name}: '{value}' is not a number"))?);
+    }
+    let angles: Vec<f64> = args.pose.split(',').map(|a| a.trim().parse()).collect::<Result<_, _>>().context("--pose takes six numbers")?;
+    anyhow::ensure!(angles.len() == 6, "--pose takes six angles, got {}", angles.len());
+    let body = Template::load(&assets_dir()?, Resolution::Full)?.body(&shape)?;
+    let pose = fit::frontal_pose(&body, &angles);
+    let mut posed = Vec::new();
+    skin::blend(&body, &skin::bone_transforms(&body, &pose), &mut posed);
+    let tall = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    let camera = synthetic::camera_for(tall, args.width, args.height);
+    synthetic::render(&body, &posed, &synthetic::outfit(&body), &camera, args.width, args.height).save(&args.out)?;
+    println!("{} ({tall:.3} m tall)", args.out.display());
+    Ok(())
 }
 
 /// The rig poses of a motion, through the messages the generator publishes (grounded as it
@@ -142,10 +227,35 @@ pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
         let (l, a) = (per_frame(&mut lbs), per_frame(&mut arap));
         out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} | {:.0} | {a:.2} | {:.0} |\n", resolution.name(), body.positions.len(), arap.factor_entries().unwrap_or(0), 1e3 / l, 1e3 / a);
     }
+    out += &build_time(&dir)?;
     if let Some(python) = python {
         out += &igl_side_by_side(python, &Body::load(&dir, Resolution::Full)?, &skeleton, &walk)?;
     }
     Ok(out)
+}
+
+/// Photo → avatar on the bundled synthetic photo (assets/avatar/person.png), split by stage.
+fn build_time(dir: &std::path::Path) -> Result<String> {
+    use a2v_avatar::{build, gltf, photo::Photo};
+    use std::time::Instant;
+    let photo_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/avatar/person.png");
+    let clock = Instant::now();
+    let template = Template::load(dir, Resolution::Full)?;
+    let photo = Photo::load(&photo_path, None)?;
+    let load = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let built = build::from_photo(&template, &photo, &Default::default(), Some(1.69), &mut |_, _| {})?;
+    let fit_and_texture = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let glb = gltf::write(&built.avatar)?;
+    let write = clock.elapsed().as_secs_f64();
+    Ok(format!(
+        "\nAvatar build from assets/avatar/person.png ({}×{}), one thread:\n\n| stage | seconds |\n|---|---|\n| load template, targets and photo | {load:.2} |\n| fit ({} evaluations) + displacement + texture | {fit_and_texture:.2} |\n| write .glb ({:.1} MB) | {write:.2} |\n",
+        photo.image.width(),
+        photo.image.height(),
+        built.fit.evaluations,
+        glb.len() as f64 / 1e6
+    ))
 }
 
 /// Our ARAP and libigl's on the same body, handles (50 vertices pinned to their skinned

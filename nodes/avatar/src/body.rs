@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 use crate::obj::Obj;
+use crate::shape::{self, Direction, Shape};
 
 /// Skin weights kept per vertex (glTF's JOINTS_0/WEIGHTS_0 hold four).
 pub const INFLUENCES: usize = 4;
@@ -118,22 +119,41 @@ struct WeightsFile {
     weights: HashMap<String, Vec<(usize, f64)>>,
 }
 
-impl Body {
+/// The assets a body is made from, read once; [`Template::body`] shapes and assembles it.
+pub struct Template {
+    base: Obj,
+    rig: HashMap<String, RigBone>,
+    weights: WeightsFile,
+    topology: Option<Obj>,
+    directions: Vec<Direction>,
+}
+
+impl Template {
     pub fn load(dir: &Path, resolution: Resolution) -> Result<Self> {
         let read = |rel: &str| std::fs::read_to_string(dir.join(rel)).with_context(|| format!("cannot read {}", dir.join(rel).display()));
-        let base = Obj::parse(&read("mpfb2/3dobjs/base.obj")?).context("mpfb2/3dobjs/base.obj")?;
-        let rig: HashMap<String, RigBone> = serde_json::from_str(&read("mpfb2/rigs/standard/rig.game_engine.json")?).context("rig.game_engine.json")?;
-        let weights: WeightsFile = serde_json::from_str(&read("mpfb2/rigs/standard/weights.game_engine.json")?).context("weights.game_engine.json")?;
-        let bones = place_bones(&base, &rig)?;
-        let full = full_body(&base, &bones, &weights)?;
-        let mut body = match resolution.topology_file() {
+        Ok(Template {
+            base: Obj::parse(&read("mpfb2/3dobjs/base.obj")?).context("mpfb2/3dobjs/base.obj")?,
+            rig: serde_json::from_str(&read("mpfb2/rigs/standard/rig.game_engine.json")?).context("rig.game_engine.json")?,
+            weights: serde_json::from_str(&read("mpfb2/rigs/standard/weights.game_engine.json")?).context("weights.game_engine.json")?,
+            topology: resolution.topology_file().map(|file| Obj::parse(&read(file)?).with_context(|| file.to_owned())).transpose()?,
+            directions: shape::directions(dir)?,
+        })
+    }
+
+    /// The body with shape `β`, its bones placed on the shaped mesh; standing on the ground,
+    /// the pelvis above the origin.
+    pub fn body(&self, shape: &Shape) -> Result<Body> {
+        shape.check()?;
+        let mut shaped = self.base.clone();
+        for (p, d) in shaped.positions.iter_mut().zip(shape::offsets(&self.directions, shape, self.base.positions.len())) {
+            (0..3).for_each(|k| p[k] += d[k]);
+        }
+        let full = full_body(&shaped, &place_bones(&shaped, &self.rig)?, &self.weights)?;
+        let mut body = match &self.topology {
             None => full,
-            Some(file) => {
-                let topology = Obj::parse(&read(file)?).with_context(|| file.to_owned())?;
-                transfer(&full, &topology)
-            }
+            Some(topology) if shape.0.values().all(|&v| v == 0.0) => transfer(&full, &full, topology),
+            Some(topology) => transfer(&full_body(&self.base, &place_bones(&self.base, &self.rig)?, &self.weights)?, &full, topology),
         };
-        // Stand on the ground, the pelvis above the origin.
         let pelvis = body.bones.iter().find(|b| b.name == "pelvis").context("rig has no pelvis bone")?.head;
         let floor = body.positions.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
         let shift = Vector3::new(-pelvis.x, -pelvis.y, -floor);
@@ -143,6 +163,13 @@ impl Body {
             b.tail += shift;
         }
         Ok(body)
+    }
+}
+
+impl Body {
+    /// The neutral body (β = 0).
+    pub fn load(dir: &Path, resolution: Resolution) -> Result<Self> {
+        Template::load(dir, resolution)?.body(&Shape::default())
     }
 
     pub fn bone(&self, name: &str) -> Option<usize> {
@@ -258,21 +285,22 @@ fn strongest(mut s: Vec<(u16, f32)>) -> Vec<(u16, f32)> {
 }
 
 /// A smaller topology of the same body (metres, MakeHuman axes): each vertex takes the UV and
-/// weights of the nearest full-body vertex.
-fn transfer(full: &Body, topology: &Obj) -> Body {
-    let positions: Vec<Vector3<f64>> = topology.positions.iter().map(|p| to_ros([p[0] * 10.0, p[1] * 10.0, p[2] * 10.0])).collect();
-    let grid = crate::nearest::Grid::new(&full.positions, 0.02);
-    let nearest: Vec<usize> = positions.iter().map(|p| grid.nearest(&full.positions, p)).collect();
-    let mut uv_of = vec![[0f32; 2]; full.positions.len()];
-    for (r, &s) in full.render.source.iter().enumerate() {
-        uv_of[s as usize] = full.render.uvs[r];
+/// weights of the nearest vertex of the `neutral` full body, and that vertex's shape offset
+/// from `neutral` to `shaped`.
+fn transfer(neutral: &Body, shaped: &Body, topology: &Obj) -> Body {
+    let rest: Vec<Vector3<f64>> = topology.positions.iter().map(|p| to_ros([p[0] * 10.0, p[1] * 10.0, p[2] * 10.0])).collect();
+    let grid = crate::nearest::Grid::new(&neutral.positions, 0.02);
+    let nearest: Vec<usize> = rest.iter().map(|p| grid.nearest(&neutral.positions, p)).collect();
+    let mut uv_of = vec![[0f32; 2]; neutral.positions.len()];
+    for (r, &s) in neutral.render.source.iter().enumerate() {
+        uv_of[s as usize] = neutral.render.uvs[r];
     }
     let triangles: Vec<[u32; 3]> = topology.triangles().map(|(_, c)| [c[0].0 as u32, c[1].0 as u32, c[2].0 as u32]).collect();
     Body {
-        render: RenderMesh { source: (0..positions.len() as u32).collect(), uvs: nearest.iter().map(|&n| uv_of[n]).collect(), triangles: triangles.clone() },
-        skin: nearest.iter().map(|&n| full.skin[n].clone()).collect(),
-        positions,
+        render: RenderMesh { source: (0..rest.len() as u32).collect(), uvs: nearest.iter().map(|&n| uv_of[n]).collect(), triangles: triangles.clone() },
+        skin: nearest.iter().map(|&n| neutral.skin[n].clone()).collect(),
+        positions: rest.iter().zip(&nearest).map(|(p, &n)| p + shaped.positions[n] - neutral.positions[n]).collect(),
         triangles,
-        bones: full.bones.clone(),
+        bones: shaped.bones.clone(),
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod obj;
 pub mod sparse;
+pub mod shape;
 pub mod body;
 pub mod nearest;
 pub mod skin;
@@ -14,4 +15,11 @@ pub mod deform;
 pub mod avatar;
 pub mod ros;
 pub mod node;
+pub mod raster;
+pub mod photo;
+pub mod fit;
+pub mod synthetic;
+pub mod texture;
+pub mod gltf;
+pub mod build;
 pub mod preview;

@@ -20,11 +20,17 @@ impl Grid {
 
     /// The index of the point nearest `q` (`points` as given to `new`, not empty).
     pub fn nearest(&self, points: &[Vector3<f64>], q: &Vector3<f64>) -> usize {
+        self.k_nearest(points, q, 1)[0]
+    }
+
+    /// The `k` points nearest `q`, nearest first (fewer if there are fewer points).
+    pub fn k_nearest(&self, points: &[Vector3<f64>], q: &Vector3<f64>, k: usize) -> Vec<usize> {
         let c = key(q, self.cell);
-        let mut best = (f64::INFINITY, usize::MAX);
+        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
+        let worst = |best: &Vec<(f64, usize)>| if best.len() < k { f64::INFINITY } else { best[k - 1].0 };
         for ring in 0i64.. {
-            // Points in ring r are at least (r - 1) cells away: stop once that beats the best.
-            if best.1 != usize::MAX && ((ring - 1) as f64 * self.cell).powi(2) > best.0 {
+            // Points in ring r are at least (r - 1) cells away: stop once that beats the k-th.
+            if ((ring - 1).max(0) as f64 * self.cell).powi(2) > worst(&best) || best.len() == points.len() {
                 break;
             }
             for dx in -ring..=ring {
@@ -35,15 +41,17 @@ impl Grid {
                         }
                         for &i in self.cells.get(&[c[0] + dx, c[1] + dy, c[2] + dz]).map(Vec::as_slice).unwrap_or(&[]) {
                             let d = (points[i] - q).norm_squared();
-                            if d < best.0 {
-                                best = (d, i);
+                            if d < worst(&best) {
+                                let at = best.partition_point(|e| e.0 <= d);
+                                best.insert(at, (d, i));
+                                best.truncate(k);
                             }
                         }
                     }
                 }
             }
         }
-        best.1
+        best.into_iter().map(|e| e.1).collect()
     }
 }
 
@@ -63,6 +71,9 @@ mod tests {
             let q = Vector3::new((k as f64 * 0.9).cos() * 1.5, (k as f64).sin(), 0.2);
             let brute = (0..points.len()).min_by(|&a, &b| (points[a] - q).norm().total_cmp(&(points[b] - q).norm())).unwrap();
             assert_eq!(grid.nearest(&points, &q), brute);
+            let mut by_distance: Vec<usize> = (0..points.len()).collect();
+            by_distance.sort_by(|&a, &b| (points[a] - q).norm().total_cmp(&(points[b] - q).norm()));
+            assert_eq!(grid.k_nearest(&points, &q, 10), by_distance[..10]);
         }
     }
 }

@@ -22,7 +22,8 @@ use crate::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
 
 pub fn params() -> Vec<ParamSpec> {
     vec![
-        ParamSpec::new("resolution", "full", "body mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc"),
+        ParamSpec::new("avatar", "bundled", "bundled (the shipped avatar), template (the untextured MakeHuman body at `resolution`), a .glb from `a2v avatar build`, or a photo to build one from at start-up"),
+        ParamSpec::new("resolution", "full", "the template's mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc"),
         ParamSpec::new("deformation", "arap", "arap (as rigid as possible towards the skinned body) or lbs (linear blend skinning)"),
         ParamSpec::new("arap_iterations", 2i64, "ARAP local/global iterations per frame"),
         ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
@@ -57,12 +58,37 @@ impl Roots {
     }
 }
 
+/// The avatar shipped in the binary: built by `a2v avatar build` from the synthetic photo
+/// (see assets/README.md for the command).
+pub const BUNDLED: &[u8] = include_bytes!("../../../assets/avatar/default.glb");
+
+/// The body and texture the `avatar` parameter names.
+fn load(avatar: &str, resolution: Resolution, node: &Node) -> Result<(Body, Option<image::RgbImage>)> {
+    let from_glb = |bytes: &[u8], what: &str| -> Result<(Body, Option<image::RgbImage>)> {
+        let a = crate::gltf::read(bytes).with_context(|| format!("cannot read the avatar {what}"))?;
+        Ok((a.body, a.texture))
+    };
+    match avatar {
+        "bundled" => from_glb(BUNDLED, "bundled with a2v"),
+        "template" => Ok((Body::load(&assets_dir()?, resolution)?, None)),
+        path if path.ends_with(".glb") => from_glb(&std::fs::read(path).with_context(|| format!("cannot read {path}"))?, path),
+        photo => {
+            node.info(format!("building the avatar from the photo {photo}"));
+            let template = crate::body::Template::load(&assets_dir()?, Resolution::Full)?;
+            let photo = crate::photo::Photo::load(std::path::Path::new(photo), None)?;
+            let built = crate::build::from_photo(&template, &photo, &Default::default(), None, &mut |_, _| {})?;
+            node.info(format!("fitted the photo: silhouette IoU {:.3}", built.fit.iou));
+            Ok((built.avatar.body, built.avatar.texture))
+        }
+    }
+}
+
 pub async fn run(mut node: Node) -> Result<()> {
     let p = node.params().clone();
     let resolution = Resolution::parse(p.str("resolution"))?;
     let iterations = usize::try_from(p.i64("arap_iterations")).ok().filter(|&i| i > 0).context("arap_iterations must be positive")?;
     let method = Method::parse(p.str("deformation"), iterations)?;
-    let body = Body::load(&assets_dir()?, resolution)?;
+    let (body, texture) = load(p.str("avatar"), resolution, &node)?;
     let deformer = Deformer::new(&body, method, p.f64("target_weight"))?;
     let mut avatar = Avatar::new(body, deformer);
     let marker_period = match p.f64("marker_rate") {
@@ -78,10 +104,10 @@ pub async fn run(mut node: Node) -> Result<()> {
     let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
     let (mut descriptions, mut joints, mut tf) = (std::pin::pin!(descriptions.async_stream()), std::pin::pin!(joints.async_stream()), std::pin::pin!(tf.async_stream()));
     let mut roots = Roots { child: format!("{}base_link", p.str("frame_prefix")), recent: VecDeque::new() };
-    let colors = vec![crate::ros::UNTEXTURED; avatar.body.render.source.len()];
+    let colors = crate::ros::colours(&avatar.body, texture.as_ref());
     let mut last_marker: Option<Instant> = None;
     let mut topology_sent = false;
-    node.info(format!("avatar of {} vertices ({}), deformed by {method:?}; waiting for robot_description", avatar.body.positions.len(), resolution.name()));
+    node.info(format!("avatar of {} vertices, deformed by {method:?}; waiting for robot_description", avatar.body.positions.len()));
     let shutdown = node.shutdown().clone();
     loop {
         tokio::select! {
@@ -109,7 +135,7 @@ pub async fn run(mut node: Node) -> Result<()> {
                         }
                     };
                     if !topology_sent {
-                        topology_out.async_publish(crate::ros::topology(&avatar.body, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/topology: {e:?}"))?;
+                        topology_out.async_publish(crate::ros::topology(&avatar.body, texture.as_ref(), topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/topology: {e:?}"))?;
                         topology_sent = true;
                     }
                     mesh_out.async_publish(crate::ros::mesh(&avatar.body, &deformed, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/mesh: {e:?}"))?;

@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context as _, Result};
 
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Obj {
     pub positions: Vec<[f64; 3]>,
     pub uvs: Vec<[f64; 2]>,
@@ -11,7 +11,7 @@ pub struct Obj {
     pub faces: Vec<Face>,
 }
 
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Face {
     /// Index into `groups`; faces before any `g` line are in group 0, named "".
     pub group: usize,

@@ -3,7 +3,9 @@
 
 use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
 use a2v_msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3 as RosVector3};
+use a2v_msgs::sensor_msgs::Image;
 use a2v_msgs::std_msgs::{ColorRGBA, Header};
+use image::RgbImage;
 use a2v_msgs::visualization_msgs::Marker;
 use nalgebra::Vector3;
 
@@ -13,16 +15,26 @@ use crate::skin::normals;
 /// The colour of a body without a texture (a light skin tone, linear sRGB-encoded 0–1).
 pub const UNTEXTURED: ColorRGBA = ColorRGBA { r: 0.80, g: 0.62, b: 0.52, a: 1.0 };
 
-pub fn topology(body: &Body, id: u32, header: Header) -> AvatarTopology {
+/// Each render vertex's colour: sampled from the texture, else [`UNTEXTURED`].
+pub fn colours(body: &Body, texture: Option<&RgbImage>) -> Vec<ColorRGBA> {
+    match texture {
+        Some(t) => crate::texture::vertex_colours(body, t).into_iter().map(|[r, g, b]| ColorRGBA { r, g, b, a: 1.0 }).collect(),
+        None => vec![UNTEXTURED; body.render.source.len()],
+    }
+}
+
+pub fn topology(body: &Body, texture: Option<&RgbImage>, id: u32, header: Header) -> AvatarTopology {
     let render = &body.render;
     AvatarTopology {
-        header,
+        header: header.clone(),
         topology_id: id,
         vertex_count: render.source.len() as u32,
         triangles: render.triangles.iter().flatten().copied().collect(),
         uvs: render.uvs.iter().flatten().copied().collect(),
-        colors: vec![UNTEXTURED; render.source.len()],
-        texture: Default::default(),
+        colors: colours(body, texture),
+        texture: texture
+            .map(|t| Image { header, height: t.height(), width: t.width(), encoding: "rgb8".into(), is_bigendian: 0, step: 3 * t.width(), data: t.as_raw().clone() })
+            .unwrap_or_default(),
     }
 }
 

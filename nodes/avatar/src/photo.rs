@@ -1,0 +1,247 @@
+//! One photo of one person: decoding, the person's mask (alpha, a mask file, or segmented from
+//! a plain background), the refusals, and landmarks read off a silhouette.
+
+use std::path::Path;
+
+use anyhow::{bail, Context as _, Result};
+use image::RgbImage;
+
+/// Photos smaller than this on their longer side, or with a person fewer pixels tall, are
+/// refused: the fit needs the limbs several pixels wide.
+pub const MIN_PERSON_PIXELS: u32 = 160;
+/// Larger photos are refused rather than fitted slowly.
+pub const MAX_SIDE: u32 = 8192;
+
+pub struct Photo {
+    pub image: RgbImage,
+    /// Row-major, true on the person.
+    pub mask: Vec<bool>,
+}
+
+impl Photo {
+    /// Decodes `path`; the mask comes from `mask` (white = person), else the alpha channel
+    /// when it has any transparency, else from segmenting the plain background away.
+    pub fn load(path: &Path, mask: Option<&Path>) -> Result<Self> {
+        let decoded = image::ImageReader::open(path)
+            .with_context(|| format!("cannot open {}", path.display()))?
+            .with_guessed_format()?
+            .decode()
+            .with_context(|| format!("cannot decode {} as an image", path.display()))?;
+        let (w, h) = (decoded.width(), decoded.height());
+        if w.max(h) > MAX_SIDE {
+            bail!("{} is {w}×{h}: too large (at most {MAX_SIDE} pixels a side); scale it down", path.display());
+        }
+        if w.max(h) < MIN_PERSON_PIXELS {
+            bail!("{} is {w}×{h}: too small (the person must be at least {MIN_PERSON_PIXELS} pixels tall)", path.display());
+        }
+        let rgba = decoded.to_rgba8();
+        let image = decoded.to_rgb8();
+        let mask = match mask {
+            Some(m) => {
+                let m = image::open(m).with_context(|| format!("cannot decode the mask {}", m.display()))?.to_luma8();
+                if m.dimensions() != (w, h) {
+                    bail!("the mask is {}×{} but the photo is {w}×{h}", m.width(), m.height());
+                }
+                m.pixels().map(|p| p.0[0] > 127).collect()
+            }
+            None if rgba.pixels().any(|p| p.0[3] < 255) => rgba.pixels().map(|p| p.0[3] > 127).collect(),
+            None => segment_background(&image),
+        };
+        Ok(Photo { mask: person(&mask, w, h)?, image })
+    }
+
+    pub fn from_parts(image: RgbImage, mask: Vec<bool>) -> Result<Self> {
+        let mask = person(&mask, image.width(), image.height())?;
+        Ok(Photo { image, mask })
+    }
+}
+
+/// Foreground: pixels far in colour from the background, taken as the median of the border.
+fn segment_background(image: &RgbImage) -> Vec<bool> {
+    let (w, h) = image.dimensions();
+    let border: Vec<[u8; 3]> = (0..w).flat_map(|x| [(x, 0), (x, h - 1)]).chain((0..h).flat_map(|y| [(0, y), (w - 1, y)])).map(|(x, y)| image.get_pixel(x, y).0).collect();
+    let median = |c: usize| {
+        let mut v: Vec<u8> = border.iter().map(|p| p[c]).collect();
+        v.sort_unstable();
+        v[v.len() / 2] as f64
+    };
+    let background = [median(0), median(1), median(2)];
+    let distance = |p: &[u8; 3]| (0..3).map(|c| (p[c] as f64 - background[c]).powi(2)).sum::<f64>().sqrt();
+    // The border's own spread (its median, robust to a body reaching the edge) sets the
+    // threshold, so a noisy or graded backdrop stays background.
+    let mut spread: Vec<f64> = border.iter().map(distance).collect();
+    spread.sort_by(f64::total_cmp);
+    let threshold = (6.0 * spread[spread.len() / 2]).max(30.0);
+    image.pixels().map(|p| distance(&p.0) > threshold).collect()
+}
+
+/// The one person in a foreground mask: the largest 4-connected region, its holes filled;
+/// refusals when there is none, several, or it touches the photo's edge.
+fn person(mask: &[bool], w: u32, h: u32) -> Result<Vec<bool>> {
+    let (labels, sizes) = components(mask, w, h);
+    let mut order: Vec<usize> = (0..sizes.len()).collect();
+    order.sort_by_key(|&c| std::cmp::Reverse(sizes[c]));
+    let total = (w * h) as usize;
+    let Some(&largest) = order.first().filter(|&&c| sizes[c] * 200 >= total) else {
+        bail!("no person found: nothing stands out from the background (give a mask with --mask, or a photo on a plain backdrop)");
+    };
+    let others = order[1..].iter().filter(|&&c| sizes[c] * 4 >= sizes[largest]).count();
+    if others > 0 {
+        bail!("several people found ({} figures of similar size): the photo must show one person", others + 1);
+    }
+    let mut out: Vec<bool> = labels.iter().map(|&l| l == largest as u32).collect();
+    let (mut top, mut bottom, mut left, mut right) = (false, false, false, false);
+    for y in 0..h {
+        for x in 0..w {
+            if out[(y * w + x) as usize] {
+                top |= y == 0;
+                bottom |= y == h - 1;
+                left |= x == 0;
+                right |= x == w - 1;
+            }
+        }
+    }
+    let cut: Vec<&str> = [(top, "top"), (bottom, "bottom"), (left, "left"), (right, "right")].iter().filter(|e| e.0).map(|e| e.1).collect();
+    if !cut.is_empty() {
+        bail!("the body is cut off at the {} edge of the photo: the whole person must be in the frame", cut.join(" and "));
+    }
+    let bounds = bounds(&out, w).expect("a non-empty person");
+    if bounds.3 - bounds.1 + 1 < MIN_PERSON_PIXELS {
+        bail!("the person is only {} pixels tall: too small (at least {MIN_PERSON_PIXELS})", bounds.3 - bounds.1 + 1);
+    }
+    // Holes: background regions that do not reach the edge.
+    let background: Vec<bool> = out.iter().map(|&m| !m).collect();
+    let (labels, _) = components(&background, w, h);
+    let mut open = vec![false; labels.len()];
+    for y in 0..h {
+        for x in 0..w {
+            if (x == 0 || y == 0 || x == w - 1 || y == h - 1) && background[(y * w + x) as usize] {
+                open[labels[(y * w + x) as usize] as usize] = true;
+            }
+        }
+    }
+    for (m, &l) in out.iter_mut().zip(&labels) {
+        if l != u32::MAX && !open[l as usize] {
+            *m = true;
+        }
+    }
+    Ok(out)
+}
+
+/// 4-connected regions of the true pixels: a label per pixel (u32::MAX where false) and sizes.
+fn components(mask: &[bool], w: u32, h: u32) -> (Vec<u32>, Vec<usize>) {
+    let mut labels = vec![u32::MAX; mask.len()];
+    let mut sizes = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..mask.len() {
+        if !mask[start] || labels[start] != u32::MAX {
+            continue;
+        }
+        let label = sizes.len() as u32;
+        let mut size = 0;
+        labels[start] = label;
+        stack.push(start);
+        while let Some(k) = stack.pop() {
+            size += 1;
+            let (x, y) = ((k as u32 % w) as i64, (k as u32 / w) as i64);
+            for (nx, ny) in [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)] {
+                if nx >= 0 && ny >= 0 && nx < w as i64 && ny < h as i64 {
+                    let n = (ny as u32 * w + nx as u32) as usize;
+                    if mask[n] && labels[n] == u32::MAX {
+                        labels[n] = label;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    (labels, sizes)
+}
+
+/// (left, top, right, bottom), inclusive, of the true pixels.
+pub fn bounds(mask: &[bool], w: u32) -> Option<(u32, u32, u32, u32)> {
+    mask.iter().enumerate().filter(|e| *e.1).map(|(k, _)| (k as u32 % w, k as u32 / w)).fold(None, |b, (x, y)| {
+        Some(match b {
+            None => (x, y, x, y),
+            Some((l, t, r, bt)) => (l.min(x), t.min(y), r.max(x), bt.max(y)),
+        })
+    })
+}
+
+/// Points read off a front-facing standing silhouette, in pixels: the same rules applied to the
+/// photo and to the fitted body's rendering make the fit's landmark term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Landmarks {
+    pub head_top: [f64; 2],
+    /// The narrowest row between the head top and the shoulders, at the body's middle.
+    pub neck: [f64; 2],
+    /// Where the gap between the legs closes, on the body's middle column.
+    pub crotch: [f64; 2],
+    /// The outermost points left and right of the image (the person's left hand is on the
+    /// image's right) in the band between the neck and the knees.
+    pub hands: [[f64; 2]; 2],
+    /// The lowest point left and right of the middle.
+    pub feet: [[f64; 2]; 2],
+}
+
+impl Landmarks {
+    pub fn points(&self) -> [[f64; 2]; 7] {
+        [self.head_top, self.neck, self.crotch, self.hands[0], self.hands[1], self.feet[0], self.feet[1]]
+    }
+
+    pub fn of(mask: &[bool], w: u32, h: u32) -> Option<Self> {
+        let (_, top, _, bottom) = bounds(mask, w)?;
+        let at = |x: u32, y: u32| mask[(y * w + x) as usize];
+        let row: Vec<Vec<u32>> = (0..h).map(|y| (0..w).filter(|&x| at(x, y)).collect()).collect();
+        let mean = |xs: &[u32]| xs.iter().map(|&x| x as f64).sum::<f64>() / xs.len().max(1) as f64;
+        let height = (bottom - top) as f64;
+        let band = |a: f64, b: f64| (top + (a * height) as u32)..=(top + (b * height) as u32).min(bottom);
+        // The body's middle: the mean column of the torso band.
+        let torso: Vec<u32> = band(0.3, 0.45).flat_map(|y| row[y as usize].clone()).collect();
+        let middle = mean(&torso).round() as u32;
+        let head_top = [mean(&row[top as usize]) + 0.5, top as f64];
+        // The run of the row that holds the middle column: the neck, not the arms beside it.
+        let run_width = |y: u32| -> u32 {
+            if !at(middle, y) {
+                return 0;
+            }
+            let (mut l, mut r) = (middle, middle);
+            while l > 0 && at(l - 1, y) {
+                l -= 1;
+            }
+            while r + 1 < w && at(r + 1, y) {
+                r += 1;
+            }
+            r - l + 1
+        };
+        let neck_y = band(0.08, 0.22).filter(|&y| run_width(y) > 0).min_by_key(|&y| run_width(y))?;
+        let crotch_y = (top..=bottom).rev().find(|&y| at(middle, y))?;
+        let hand_band: Vec<u32> = band(0.2, 0.7).collect();
+        let extreme = |pick: &dyn Fn(&[u32]) -> Option<u32>, better: &dyn Fn(u32, u32) -> bool| -> Option<[f64; 2]> {
+            let mut best: Option<(u32, u32)> = None;
+            for &y in &hand_band {
+                if let Some(x) = pick(&row[y as usize]) {
+                    if best.is_none_or(|(bx, _)| better(x, bx)) {
+                        best = Some((x, y));
+                    }
+                }
+            }
+            best.map(|(x, y)| [x as f64 + 0.5, y as f64 + 0.5])
+        };
+        let left = extreme(&|r| r.first().copied(), &|x, b| x < b)?;
+        let right = extreme(&|r| r.last().copied(), &|x, b| x > b)?;
+        let foot = |side: &dyn Fn(u32) -> bool| -> Option<[f64; 2]> {
+            let y = (top..=bottom).rev().find(|&y| row[y as usize].iter().any(|&x| side(x)))?;
+            let xs: Vec<u32> = row[y as usize].iter().copied().filter(|&x| side(x)).collect();
+            Some([mean(&xs) + 0.5, y as f64 + 1.0])
+        };
+        Some(Landmarks {
+            head_top,
+            neck: [middle as f64 + 0.5, neck_y as f64 + 0.5],
+            crotch: [middle as f64 + 0.5, crotch_y as f64 + 1.0],
+            hands: [left, right],
+            feet: [foot(&|x| x < middle)?, foot(&|x| x > middle)?],
+        })
+    }
+}

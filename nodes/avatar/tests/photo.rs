@@ -1,0 +1,175 @@
+//! Photo → avatar on a photo made by rendering the body with a known shape and pose: the fit's
+//! silhouette and recovered shape, the texture front and back, the .glb round trip, and the
+//! refusals.
+
+use a2v_avatar::body::{assets_dir, Body, Resolution, Template};
+use a2v_avatar::build;
+use a2v_avatar::fit::{self, Keypoints};
+use a2v_avatar::gltf;
+use a2v_avatar::photo::Photo;
+use a2v_avatar::shape::Shape;
+use a2v_avatar::{skin, synthetic, texture};
+use image::{Rgb, RgbImage};
+use nalgebra::Vector3;
+
+const ANGLES: [f64; 6] = [0.25, 0.15, 0.05, 0.08, 0.1, 0.2];
+
+fn truth() -> Shape {
+    Shape([("gender", 0.6), ("weight", 0.5), ("upperleg_length", 0.4), ("shoulder_width", -0.4)].map(|(k, v)| (k.to_owned(), v)).into())
+}
+
+/// The truth body, its photo (400×600) and its height.
+fn rendered(template: &Template) -> (Body, RgbImage, f64) {
+    let body = template.body(&truth()).unwrap();
+    let mut posed = Vec::new();
+    skin::blend(&body, &skin::bone_transforms(&body, &fit::frontal_pose(&body, &ANGLES)), &mut posed);
+    let height = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    let camera = synthetic::camera_for(height, 400, 600);
+    (body.clone(), synthetic::render(&body, &posed, &synthetic::outfit(&body), &camera, 400, 600), height)
+}
+
+fn head(b: &Body, name: &str) -> Vector3<f64> {
+    b.bones[b.bone(name).unwrap()].head
+}
+
+fn distance(a: [f32; 3], b: [f32; 3]) -> f32 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f32>().sqrt()
+}
+
+#[test]
+fn an_avatar_from_a_rendered_photo_matches_its_silhouette_shape_and_colours() {
+    let template = Template::load(&assets_dir().unwrap(), Resolution::Full).unwrap();
+    let (true_body, image, height) = rendered(&template);
+    let photo = Photo::from_parts(image.clone(), image.pixels().map(|p| p.0 != synthetic::BACKDROP).collect()).unwrap();
+    let built = build::from_photo(&template, &photo, &Keypoints::default(), Some(height), &mut |_, _| {}).unwrap();
+    let f = &built.fit;
+
+    // Silhouette: measured 0.957 from the shape and pose, 0.989 with the displacement field.
+    assert!(f.iou_shape >= 0.9 && f.iou >= 0.95, "IoU {:.3} / {:.3}", f.iou_shape, f.iou);
+    // Shape: what a front silhouette shows. (Gender and weight trade off with the girths, and
+    // the knee's height along the leg is invisible, so those are checked as the body they make.)
+    let body = &f.body;
+    let leg = |b: &Body| (head(b, "thigh_l") - head(b, "foot_l")).norm();
+    let shoulders = |b: &Body| (head(b, "upperarm_l") - head(b, "upperarm_r")).norm();
+    let hips = |b: &Body| b.positions.iter().filter(|p| (p.z - head(b, "thigh_l").z).abs() < 0.02).map(|p| p.y.abs()).fold(0.0, f64::max);
+    assert!((leg(body) - leg(&true_body)).abs() < 0.02, "leg {:.3} m, truth {:.3}", leg(body), leg(&true_body));
+    assert!((shoulders(body) - shoulders(&true_body)).abs() < 0.015, "shoulders {:.3} m, truth {:.3}", shoulders(body), shoulders(&true_body));
+    assert!((hips(body) - hips(&true_body)).abs() < 0.015, "hip half-width {:.3} m, truth {:.3}", hips(body), hips(&true_body));
+    assert!((f.shape.get("weight") - 0.5).abs() < 0.3, "weight {:.2}, truth 0.5", f.shape.get("weight"));
+    for (k, a) in ANGLES.iter().enumerate() {
+        assert!((f.angles[k] - a).abs() < 0.12, "{} {:.2} rad, truth {a}", fit::POSE_ANGLES[k], f.angles[k]);
+    }
+
+    // The front of the texture is the photo: the avatar drawn back through the fitted camera
+    // in its texture's colours matches the photo's pixels.
+    let colours = texture::vertex_colours(body, &built.texture.texture);
+    let mut per_vertex = vec![[0f32; 3]; body.positions.len()];
+    for (r, c) in colours.iter().enumerate() {
+        per_vertex[body.render.source[r] as usize] = c.map(|v| v.powf(2.2));
+    }
+    let again = synthetic::render(body, &f.posed, &per_vertex, &f.camera, 400, 600);
+    let both: Vec<(Rgb<u8>, Rgb<u8>)> = image.pixels().zip(again.pixels()).filter(|(a, b)| a.0 != synthetic::BACKDROP && b.0 != synthetic::BACKDROP).map(|(a, b)| (*a, *b)).collect();
+    let error = both.iter().map(|(a, b)| (0..3).map(|k| (a.0[k] as f32 - b.0[k] as f32).abs()).sum::<f32>() / 3.0).sum::<f32>() / both.len() as f32;
+    // Drawing re-shades the already shaded texture, so only a rough match is expected.
+    assert!(error < 40.0, "mean colour error {error:.1}/255 over {} pixels", both.len());
+
+    // The back of the head is hair-coloured like the crown, not the face's skin.
+    let normals = skin::normals(&body.positions, &body.triangles);
+    let top = body.positions.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    let back: Vec<[f32; 3]> = (0..body.render.uvs.len())
+        .filter(|&r| {
+            let v = body.render.source[r] as usize;
+            texture::part(&body.bones[body.skin[v][0].0 as usize].name) == "head" && normals[v].x < -0.6 && body.positions[v].z > top - 0.15
+        })
+        .map(|r| colours[r])
+        .collect();
+    assert!(back.len() > 50, "{} back-of-head vertices", back.len());
+    let mean: [f32; 3] = std::array::from_fn(|k| back.iter().map(|c| c[k]).sum::<f32>() / back.len() as f32);
+    let as_srgb = |c: [f32; 3]| synthetic::srgb(c).map(|v| v as f32 / 255.0);
+    assert!(distance(mean, as_srgb(synthetic::HAIR)) < 0.5 * distance(mean, as_srgb(synthetic::SKIN)), "back of the head {mean:?}: hair {:?}, skin {:?}", as_srgb(synthetic::HAIR), as_srgb(synthetic::SKIN));
+
+    // The .glb reads back as the same rigged, textured body.
+    let again = gltf::read(&gltf::write(&built.avatar).unwrap()).unwrap();
+    assert_eq!(again.body.positions.len(), body.positions.len());
+    assert_eq!(again.body.triangles, body.triangles);
+    assert!(again.body.positions.iter().zip(&body.positions).all(|(a, b)| (a - b).norm() < 1e-6));
+    assert!(again.body.bones.iter().zip(&body.bones).all(|(a, b)| a.name == b.name && a.parent == b.parent && (a.head - b.head).norm() < 1e-6 && (a.tail - b.tail).norm() < 1e-6));
+    assert_eq!(again.texture.as_ref().map(|t| t.dimensions()), Some((build::TEXTURE_SIZE, build::TEXTURE_SIZE)));
+    assert_eq!(again.extras["shape"]["weight"], serde_json::json!(f.shape.get("weight")));
+}
+
+fn refusal(image: &RgbImage) -> String {
+    let dir = std::env::temp_dir().join(format!("a2v-photo-{}-{}", std::process::id(), image.width() * 7 + image.height()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("photo.png");
+    image.save(&path).unwrap();
+    let error = Photo::load(&path, None).err().map(|e| format!("{e:#}")).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&dir);
+    error
+}
+
+/// A plain backdrop with dark rectangles ("figures") drawn on it.
+fn backdrop(w: u32, h: u32, figures: &[(u32, u32, u32, u32)]) -> RgbImage {
+    let mut image = RgbImage::from_pixel(w, h, Rgb(synthetic::BACKDROP));
+    for &(x0, y0, x1, y1) in figures {
+        for y in y0..y1 {
+            for x in x0..x1 {
+                image.put_pixel(x, y, Rgb([40, 50, 60]));
+            }
+        }
+    }
+    image
+}
+
+#[test]
+fn photos_it_cannot_use_are_refused_with_the_reason() {
+    assert!(refusal(&backdrop(400, 600, &[])).contains("no person found"));
+    assert!(refusal(&backdrop(400, 600, &[(40, 50, 140, 550), (250, 60, 350, 540)])).contains("several people"));
+    assert!(refusal(&backdrop(400, 600, &[(150, 100, 250, 600)])).contains("cut off at the bottom"));
+    assert!(refusal(&backdrop(100, 120, &[(40, 20, 60, 100)])).contains("too small"));
+    assert!(refusal(&backdrop(300, 300, &[(140, 100, 160, 200)])).contains("only 100 pixels tall"));
+    let dir = std::env::temp_dir().join(format!("a2v-photo-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("photo.png"), b"not an image at all").unwrap();
+    let error = format!("{:#}", Photo::load(&dir.join("photo.png"), None).err().unwrap());
+    assert!(error.contains("cannot decode"), "{error}");
+    let _ = std::fs::remove_dir_all(&dir);
+    // A well-formed photo passes, with its person found.
+    let (_, image, _) = rendered(&Template::load(&assets_dir().unwrap(), Resolution::Reduced3).unwrap());
+    assert_eq!(refusal(&image), "");
+}
+
+#[test]
+fn openpose_keypoints_are_read_and_checked() {
+    let person = |n: usize| format!("{{\"people\": [{{\"pose_keypoints_2d\": [{}]}}]}}", (0..n).map(|i| if i % 3 == 2 { "0.9".to_owned() } else { format!("{}", 100 + i) }).collect::<Vec<_>>().join(","));
+    let body25 = Keypoints::parse(&person(75)).unwrap();
+    assert_eq!(body25.0.len(), 13);
+    assert_eq!(body25.0[0], ("neck_01", [103.0, 104.0], 0.9));
+    assert_eq!(Keypoints::parse(&person(54)).unwrap().0.len(), 13);
+    assert!(format!("{:#}", Keypoints::parse(&person(30)).unwrap_err()).contains("expected 75 (BODY_25) or 54 (COCO-18)"));
+    assert!(format!("{:#}", Keypoints::parse("{\"people\": []}").unwrap_err()).contains("no person"));
+    assert!(format!("{:#}", Keypoints::parse("{\"people\": [{}, {}]}").unwrap_err()).contains("2 people"));
+}
+
+#[test]
+fn the_bundled_avatar_passes_the_khronos_gltf_validator_and_reads_back() {
+    let module = std::env::var("A2V_GLTF_VALIDATOR").expect("A2V_GLTF_VALIDATOR is not set: run `source \"$(bash scripts/setup.sh)\"`");
+    let path = std::env::temp_dir().join(format!("a2v-bundled-{}.glb", std::process::id()));
+    std::fs::write(&path, a2v_avatar::node::BUNDLED).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/interop/gltf/validate.js");
+    let out = std::process::Command::new("node").arg(script).arg(&path).env("GLTF_VALIDATOR", module).output().expect("node runs");
+    let _ = std::fs::remove_file(&path);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((report["errors"].as_u64(), report["warnings"].as_u64()), (Some(0), Some(0)), "{:#}", report["messages"]);
+    let info = &report["info"];
+    assert_eq!((info["hasSkins"].as_bool(), info["hasTextures"].as_bool(), info["maxInfluences"].as_u64()), (Some(true), Some(true), Some(4)));
+
+    let avatar = gltf::read(a2v_avatar::node::BUNDLED).unwrap();
+    assert_eq!(info["totalVertexCount"].as_u64(), Some(avatar.body.render.source.len() as u64));
+    assert_eq!(avatar.body.positions.len(), 13_380);
+    assert_eq!(avatar.body.bones.len(), 53);
+    assert!(avatar.extras["silhouette_iou"].as_f64().unwrap() >= 0.9);
+    let tall = avatar.body.positions.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    assert!((1.5..2.0).contains(&tall), "{tall} m tall");
+}

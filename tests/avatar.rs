@@ -1,0 +1,85 @@
+//! The avatar node against Cyclone DDS, driven by the motion generator: a Cyclone subscriber
+//! gets the latched topology with the bundled avatar's texture, meshes stamped like the joint
+//! states that posed them, and RViz markers; joint states Cyclone sends with unknown names or
+//! NaN are logged on /rosout and skipped while the meshes go on.
+
+mod common;
+
+use std::io::Write;
+use std::process::Stdio;
+use std::time::Duration;
+
+use common::*;
+
+#[test]
+fn deforms_the_bundled_avatar_by_the_generators_stream_and_skips_bad_joint_states() {
+    let domain = 62;
+    let (sub, out) = cyclone_subscriber(
+        domain,
+        &[
+            ("/avatar/mesh", "action2video_msgs/msg/DeformedMesh"),
+            ("/avatar/topology", "action2video_msgs/msg/AvatarTopology@latched"),
+            ("/avatar/marker", "visualization_msgs/msg/Marker"),
+            ("/joint_states", "sensor_msgs/msg/JointState"),
+            ("/rosout", "rcl_interfaces/msg/Log"),
+        ],
+        0,
+        &["--seconds", "10"],
+    );
+    let mut avatar = a2v(domain).args(["run", "avatar", "--ros-args", "-p", "marker_rate:=2.0"]).stderr(Stdio::piped()).spawn().unwrap();
+    let mut generator = a2v(domain).args(["--threads", "1", "run", "motion_generator", "--ros-args", "-p", "action:=walk", "-p", "length:=400"]).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(Duration::from_secs(4));
+    let mut sender = python_command("cyclone_peer.py", domain).args(["pub", "--timeout", "20"]).stdin(Stdio::piped()).spawn().unwrap();
+    {
+        let mut stdin = sender.stdin.take().unwrap();
+        let header = serde_json::json!({"stamp": {"sec": 7, "nanosec": 0}, "frame_id": ""});
+        for (name, position) in [("no_such_joint", 0.1), ("left_hip_x", f64::NAN)] {
+            let state = serde_json::json!({"header": header, "name": [name], "position": [position], "velocity": [], "effort": []});
+            // JSON has no NaN (serde writes null); Python's json reads the bare NaN.
+            let line = serde_json::json!({"topic": "/joint_states", "type": "sensor_msgs/msg/JointState", "value": state}).to_string().replace("null", "NaN");
+            writeln!(stdin, "{line}").unwrap();
+        }
+    }
+    assert!(sender.wait().unwrap().success(), "Cyclone could not send the bad joint states");
+    let lines = received(out, sub);
+    for child in [&mut avatar, &mut generator] {
+        child.kill().unwrap();
+        let _ = child.wait();
+    }
+    let on = |topic: &str| lines.iter().filter(|l| l["topic"] == topic).map(|l| l["value"].clone()).collect::<Vec<_>>();
+
+    let topology = on("/avatar/topology");
+    assert_eq!(topology.len(), 1, "one latched topology");
+    let t = &topology[0];
+    let vertices = t["vertex_count"].as_u64().unwrap();
+    assert_eq!(vertices, 14_517, "the bundled avatar's render vertices");
+    assert_eq!(t["colors"]["len"].as_u64(), Some(vertices));
+    assert_eq!((t["texture"]["width"].as_u64(), t["texture"]["height"].as_u64(), t["texture"]["encoding"].as_str()), (Some(512), Some(512), Some("rgb8")));
+    assert_eq!(t["texture"]["data"]["len"].as_u64(), Some(512 * 512 * 3));
+
+    let meshes = on("/avatar/mesh");
+    assert!(meshes.len() >= 60, "only {} meshes in ~6 s of a 20 Hz stream", meshes.len());
+    let stamp = |m: &serde_json::Value| (m["header"]["stamp"]["sec"].as_i64().unwrap(), m["header"]["stamp"]["nanosec"].as_i64().unwrap());
+    let joint_stamps: std::collections::HashSet<_> = on("/joint_states").iter().map(stamp).collect();
+    for m in &meshes {
+        assert_eq!(m["positions"]["len"].as_u64(), Some(3 * vertices));
+        assert_eq!(m["normals"]["len"].as_u64(), Some(3 * vertices));
+        assert_eq!(m["positions"]["finite"], true);
+        assert!(joint_stamps.contains(&stamp(m)), "a mesh stamped {:?} like no joint state", stamp(m));
+        // A body 1.5–2 m tall, standing on the ground.
+        let (lo, hi) = (m["positions"]["min"][2].as_f64().unwrap(), m["positions"]["max"][2].as_f64().unwrap());
+        assert!(lo > -0.05 && (1.4..2.1).contains(&(hi - lo)), "z from {lo} to {hi}");
+        assert_eq!(m["header"]["frame_id"], "world");
+    }
+
+    let markers = on("/avatar/marker");
+    assert!((4..=30).contains(&markers.len()), "{} markers at 2 Hz", markers.len());
+    assert_eq!(markers[0]["type"], 11, "TRIANGLE_LIST");
+    assert_eq!(markers[0]["points"]["len"].as_u64(), markers[0]["colors"]["len"].as_u64());
+
+    let skipped: Vec<String> = on("/rosout").iter().map(|l| l["msg"].as_str().unwrap().to_owned()).filter(|m| m.contains("skipped a joint state")).collect();
+    assert!(skipped.iter().any(|m| m.contains("no_such_joint")), "{skipped:?}");
+    assert!(skipped.iter().any(|m| m.contains("left_hip_x")), "{skipped:?}");
+    let last_bad = lines.iter().rposition(|l| l["topic"] == "/rosout" && l["value"]["msg"].as_str().unwrap().contains("skipped a joint state")).unwrap();
+    assert!(lines[last_bad..].iter().any(|l| l["topic"] == "/avatar/mesh"), "no meshes after the bad joint states");
+}
