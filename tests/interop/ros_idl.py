@@ -258,5 +258,8 @@ def plain(o):
     if isinstance(o, (bytes, bytearray)):
         return list(o)
     if isinstance(o, (list, tuple)):
+        # Numbers need no conversion: meshes carry tens of thousands per message.
+        if o and isinstance(o[0], (int, float)):
+            return list(o)
         return [plain(v) for v in o]
     return o

@@ -91,12 +91,12 @@ pub async fn run(mut node: Node) -> Result<()> {
                 let n = ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64;
                 let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
                 let Some(frame) = stream.next_frame() else { continue };
-                if !grounded {
-                    // Stand the stream's first pose on z = 0 (its lowest joint), so the
-                    // skeleton walks on RViz's grid and bodies posed from it on the ground.
-                    frames.origin.z = -ros::lowest_joint_height(stream.skeleton(), &frame);
-                    grounded = true;
-                }
+                // Stand the stream's first pose on z = 0 (its lowest joint), so the skeleton walks
+                // on RViz's grid and bodies posed from it on the ground; then keep it there
+                // against the model's vertical root drift (GLMI integrates the root's velocity).
+                let ground = -ros::lowest_joint_height(stream.skeleton(), &frame);
+                frames.origin.z = if grounded { ros::follow_ground(frames.origin.z, ground, period.as_secs_f64()) } else { ground };
+                grounded = true;
                 let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &model_name, &stamp);
                 out.send(messages).await?;
                 body = new_body.or(body);

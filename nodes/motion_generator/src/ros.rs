@@ -58,6 +58,21 @@ pub fn lowest_joint_height(skeleton: &Skeleton, frame: &Frame) -> f64 {
     frame.positions.iter().map(|p| (skeleton.ros_from_skeleton * p).z).fold(f64::INFINITY, f64::min)
 }
 
+/// How long a body may float before the ground comes up to meet it: long against a jump's
+/// flight (about 0.4 s keeps 80 % of its height), short against drift.
+pub const FLOAT_SECONDS: f64 = 2.0;
+
+/// The next vertical offset of the stream, from `offset` towards `ground` (the offset that puts
+/// this frame's lowest joint on z = 0), `dt` seconds on: a pose sinking into the floor is lifted
+/// at once, one floating above it is lowered over [`FLOAT_SECONDS`].
+pub fn follow_ground(offset: f64, ground: f64, dt: f64) -> f64 {
+    if ground > offset {
+        ground
+    } else {
+        offset + (ground - offset) * (1.0 - (-dt / FLOAT_SECONDS).exp())
+    }
+}
+
 /// The joint state and moving transforms of one pose.
 pub fn pose_messages(skeleton: &Skeleton, frame: &Frame, frames: &Frames, stamp: &Time) -> (JointState, TFMessage) {
     let lie = fk::inverse(skeleton, &frame.positions);
@@ -102,6 +117,29 @@ pub fn clip_info(skeleton: &Skeleton, clip: &ClipStart, frames: &Frames, frame_r
 mod tests {
     use super::*;
     use std::collections::HashMap;
+
+    #[test]
+    fn the_ground_follows_a_drifting_stream_and_keeps_most_of_a_jump() {
+        let dt = 0.05;
+        // Sinking 5 cm/s for 10 s: always lifted back onto the ground.
+        let mut offset = 0.0;
+        for k in 1..=200 {
+            let ground = 0.05 * k as f64 * dt;
+            offset = follow_ground(offset, ground, dt);
+            assert_eq!(offset, ground);
+        }
+        // A 0.4 s flight 0.3 m high: the ground comes up under 20 % of the way.
+        let start = offset;
+        for _ in 0..8 {
+            offset = follow_ground(offset, start - 0.3, dt);
+        }
+        assert!(start - offset < 0.3 * 0.2, "lowered by {:.3} m", start - offset);
+        // Floating for good: down within 5 cm after 6 s.
+        for _ in 0..112 {
+            offset = follow_ground(offset, start - 0.3, dt);
+        }
+        assert!((offset - (start - 0.3)).abs() < 0.05, "{offset}");
+    }
 
     /// Every frame's pose in `world`, composed down the published tree as a tf listener would.
     fn resolve(messages: &[&TFMessage], world: &str) -> HashMap<String, (Rotation3<f64>, Vector3<f64>)> {
