@@ -19,7 +19,9 @@ pub const LAMBDA_NN: f32 = 10.0;
 /// Texels whose normal turns less than this towards the camera (cosine) are the transition band.
 const BAND: f64 = 0.35;
 
-/// Body parts by their strongest bone: the head, each limb segment, the torso.
+/// Body parts by their strongest bone: the head, each limb segment, the torso. (anny's UV
+/// segmentation map only tells the head, hands and feet from one "body"; the rig's weights
+/// split the limbs too, so a sleeve's prior comes from the sleeve.)
 pub fn part(bone: &str) -> &'static str {
     let side = |b: &str| if b.ends_with("_l") { 0 } else { 1 };
     let lr = |names: [&'static str; 2], b: &str| names[side(b)];
