@@ -219,8 +219,7 @@ async fn run(cli: Cli) -> Result<()> {
                 let exe = std::env::current_exe()?;
                 launch::run_as_processes(&exe, &kinds, nodes, shutdown).await
             } else {
-                let context = a2v_graph::context_from_env()?;
-                launch::run_in_process(&context, &kinds, nodes, shutdown).await
+                launch::run_in_process(&a2v_graph::Discovery::from_env()?, &kinds, nodes, shutdown).await
             }
         }
         Command::Nodes => {

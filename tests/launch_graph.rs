@@ -81,6 +81,31 @@ fn demo_graph_records_a_stream_of_every_action() {
 }
 
 #[test]
+fn nodes_in_one_process_hear_each_other() {
+    // The avatar hears the generator it shares a process with (each node has a participant of
+    // its own), and the recorder hears them both.
+    let out_bag = scratch_dir("avatar").join("avatar_bag");
+    let run = a2v(57)
+        .args(["--threads", "1", "launch"])
+        .arg(repo("launch_configs/avatar.launch.yaml"))
+        .args([format!("output:={}", out_bag.display()), "duration:=4.0".into(), "avatar:=template".into(), "resolution:=3pc".into()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
+    let recorded = read_with_peers(&out_bag);
+    let topology = values_on(&recorded, "/avatar/topology");
+    assert_eq!(topology.len(), 1, "one latched topology");
+    let vertices = topology[0]["vertex_count"].as_u64().unwrap() as usize;
+    let meshes = values_on(&recorded, "/avatar/mesh");
+    assert!(meshes.len() >= 30, "/avatar/mesh: {} messages in 4 s at 20 Hz", meshes.len());
+    let joint_stamps: Vec<serde_json::Value> = values_on(&recorded, "/joint_states").iter().map(|j| j["header"]["stamp"].clone()).collect();
+    for m in &meshes {
+        assert_eq!(m["positions"].as_array().unwrap().len(), 3 * vertices);
+        assert!(joint_stamps.contains(&m["header"]["stamp"]), "a mesh stamped like no joint state");
+    }
+}
+
+#[test]
 fn sigint_closes_the_bag_cleanly() {
     let domain = 53;
     let out_bag = scratch_dir("sigint").join("bag");

@@ -9,12 +9,12 @@
       reader, publishes them in order, and waits for acknowledgement before exiting.
 """
 import argparse
-import math
 import hashlib
 import json
 import sys
 import time
 
+from summary import summarise
 from ros_idl import LATCHED, RELIABLE, TYPES, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
@@ -24,22 +24,6 @@ from cyclonedds.topic import Topic
 
 def dds_topic(participant, name, typename, qos=RELIABLE):
     return Topic(participant, 'rt' + name, TYPES[typename], qos=qos)
-
-
-def summarise(value):
-    """Long arrays (meshes) as their length, finiteness and per-axis range, so that a test can
-    check them without a megabyte of JSON per message."""
-    if isinstance(value, dict):
-        return {k: summarise(v) for k, v in value.items()}
-    if isinstance(value, list) and len(value) > 1000:
-        if all(isinstance(v, float) for v in value):
-            axes = [value[k::3] for k in range(3)] if len(value) % 3 == 0 else [value]
-            return {'len': len(value), 'finite': all(math.isfinite(v) for v in value),
-                    'min': [min(a) for a in axes], 'max': [max(a) for a in axes]}
-        if all(isinstance(v, dict) and set(v) == {'x', 'y', 'z'} for v in value):
-            return {'len': len(value), 'min': [min(p[a] for p in value) for a in 'xyz'], 'max': [max(p[a] for p in value) for a in 'xyz']}
-        return {'len': len(value), 'max': max(value) if all(isinstance(v, int) for v in value) else None}
-    return value
 
 
 def subscribe(args):

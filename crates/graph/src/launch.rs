@@ -239,12 +239,14 @@ fn line_of(text: &str, needle: &str) -> usize {
 }
 
 /// Runs launched nodes in this process, restarting those marked respawn, until all have ended
-/// or shutdown is requested.
-pub async fn run_in_process(context: &crate::Context, kinds: &[NodeKind], nodes: Vec<LaunchNode>, shutdown: Shutdown) -> Result<()> {
+/// or shutdown is requested. Each node gets a DDS participant of its own: RustDDS does not
+/// deliver from a writer to a reader of the same participant, so nodes sharing one would not
+/// hear each other.
+pub async fn run_in_process(discovery: &crate::Discovery, kinds: &[NodeKind], nodes: Vec<LaunchNode>, shutdown: Shutdown) -> Result<()> {
     let mut tasks = Vec::new();
     for launched in nodes {
         let kind = *find_kind(kinds, &launched.exec)?;
-        let context = context.clone();
+        let context = crate::context(discovery)?;
         let shutdown = shutdown.clone();
         tasks.push(tokio::spawn(async move {
             loop {

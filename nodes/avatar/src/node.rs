@@ -13,7 +13,7 @@ use a2v_msgs::std_msgs::{self, Header};
 use a2v_msgs::tf2_msgs::TFMessage;
 use a2v_msgs::visualization_msgs::Marker;
 use anyhow::{Context as _, Result};
-use futures::StreamExt;
+use futures::{FutureExt as _, StreamExt};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 use crate::avatar::Avatar;
@@ -111,7 +111,9 @@ pub async fn run(mut node: Node) -> Result<()> {
     let shutdown = node.shutdown().clone();
     loop {
         tokio::select! {
-            // In this order: a frame's root transform (on /tf) before its joint state.
+            // Joint states before /tf, which carries every skeleton's transforms and can keep a
+            // branch ready all the time; a joint state first takes in the /tf that has arrived,
+            // which holds its frame's root (the generator sends /tf first).
             biased;
             _ = shutdown.requested() => break,
             description = descriptions.next() => match description {
@@ -122,9 +124,15 @@ pub async fn run(mut node: Node) -> Result<()> {
                 Some(Err(e)) => node.warn(format!("dropped an unreadable robot_description: {e:?}")),
                 None => {}
             },
-            message = tf.next() => if let Some(Ok((message, _))) = message { roots.hear(&message) },
             state = joints.next() => match state {
                 Some(Ok((state, _))) => {
+                    // Bounded: under a flood of other skeletons' /tf it would never end.
+                    for _ in 0..64 {
+                        match tf.next().now_or_never() {
+                            Some(Some(Ok((message, _)))) => roots.hear(&message),
+                            _ => break,
+                        }
+                    }
                     let (world, root) = roots.at(&state.header.stamp);
                     let header = Header { stamp: state.header.stamp.clone(), frame_id: world };
                     let deformed = match avatar.pose(&state.name, &state.position, &root) {
@@ -149,6 +157,7 @@ pub async fn run(mut node: Node) -> Result<()> {
                 Some(Err(e)) => node.warn(format!("dropped an unreadable joint state: {e:?}")),
                 None => {}
             },
+            message = tf.next() => if let Some(Ok((message, _))) = message { roots.hear(&message) },
         }
     }
     Ok(())
