@@ -97,16 +97,20 @@ PY
   touch "$ANNY.tmp/.complete"; mv "$ANNY.tmp" "$ANNY"
 fi
 
+# A venv at $1 with exactly the hash-checked pins of $2, remade when the pins change.
+pinned_venv() {
+  local venv=$1 requirements=$2 stamp
+  stamp="$venv/.pins-$(sha256sum "$requirements" | cut -c1-12)"
+  [ -f "$stamp" ] && return
+  say "creating $(basename "$venv") from $(basename "$requirements")"
+  rm -rf "$venv"; python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check --require-hashes --no-deps -r "$requirements" >&2
+  touch "$stamp"
+}
+
 # cyclonedds, rosbags, mcap, mcap-ros2-support and their dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"
-REQUIREMENTS="$(dirname "$0")/interop-requirements.txt"
-PIN_STAMP="$VENV/.pins-$(sha256sum "$REQUIREMENTS" | cut -c1-12)"
-if [ ! -f "$PIN_STAMP" ]; then
-  say "creating the interop venv from $(basename "$REQUIREMENTS")"
-  rm -rf "$VENV"; python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet --disable-pip-version-check --require-hashes --no-deps -r "$REQUIREMENTS" >&2
-  touch "$PIN_STAMP"
-fi
+pinned_venv "$VENV" "$(dirname "$0")/interop-requirements.txt"
 
 # The Khronos glTF validator (npm, the version and hash in tests/interop/gltf/package-lock.json).
 GLTF="$CACHE/gltf-validator"
@@ -124,14 +128,7 @@ fi
 # `setup.sh bench`: also the peers benchmarks compare against (libigl), in their own venv.
 BENCH_VENV="$CACHE/bench-venv"
 if [ "$MODE" = bench ]; then
-  BENCH_REQUIREMENTS="$(dirname "$0")/bench-requirements.txt"
-  BENCH_STAMP="$BENCH_VENV/.pins-$(sha256sum "$BENCH_REQUIREMENTS" | cut -c1-12)"
-  if [ ! -f "$BENCH_STAMP" ]; then
-    say "creating the benchmark venv from $(basename "$BENCH_REQUIREMENTS")"
-    rm -rf "$BENCH_VENV"; python3 -m venv "$BENCH_VENV"
-    "$BENCH_VENV/bin/pip" install --quiet --disable-pip-version-check --require-hashes --no-deps -r "$BENCH_REQUIREMENTS" >&2
-    touch "$BENCH_STAMP"
-  fi
+  pinned_venv "$BENCH_VENV" "$(dirname "$0")/bench-requirements.txt"
 fi
 
 ENV_FILE="$CACHE/env.sh"

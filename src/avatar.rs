@@ -124,7 +124,7 @@ fn build(args: BuildArgs) -> Result<()> {
 }
 
 fn photo(args: PhotoArgs) -> Result<()> {
-    use a2v_avatar::{fit, shape::Shape, synthetic};
+    use a2v_avatar::{shape::Shape, synthetic};
     let mut shape = Shape::default();
     for entry in args.shape.split(',').filter(|e| !e.is_empty()) {
         let (name, value) = entry.split_once('=').with_context(|| format!("--shape entry '{entry}' is not name=value"))?;
@@ -133,12 +133,8 @@ fn photo(args: PhotoArgs) -> Result<()> {
     let angles: Vec<f64> = args.pose.split(',').map(|a| a.trim().parse()).collect::<Result<_, _>>().context("--pose takes six numbers")?;
     anyhow::ensure!(angles.len() == 6, "--pose takes six angles, got {}", angles.len());
     let body = Template::load(&assets_dir()?, Resolution::Full)?.body(&shape)?;
-    let pose = fit::frontal_pose(&body, &angles);
-    let mut posed = Vec::new();
-    skin::blend(&body, &skin::bone_transforms(&body, &pose), &mut posed);
-    let tall = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
-    let camera = synthetic::camera_for(tall, args.width, args.height);
-    synthetic::render(&body, &posed, &synthetic::outfit(&body), &camera, args.width, args.height).save(&args.out)?;
+    let (image, _, tall) = synthetic::photo(&body, &angles, args.width, args.height);
+    image.save(&args.out)?;
     println!("{} ({tall:.3} m tall)", args.out.display());
     Ok(())
 }

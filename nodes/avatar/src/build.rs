@@ -37,12 +37,9 @@ pub fn from_photo(template: &Template, photo: &Photo, keypoints: &Keypoints, hei
 /// Front, side and back, `height` pixels high, in the avatar's texture colours.
 pub fn preview(avatar: &Avatar, height: u32) -> RgbImage {
     let body = &avatar.body;
-    let mut colours = vec![[0.7f32; 3]; body.positions.len()];
-    if let Some(t) = &avatar.texture {
-        for (r, c) in texture::vertex_colours(body, t).into_iter().enumerate() {
-            // preview shades in linear light
-            colours[body.render.source[r] as usize] = c.map(|v| v.powf(2.2));
-        }
-    }
+    let colours = match &avatar.texture {
+        Some(t) => texture::linear_body_colours(body, t),
+        None => vec![[0.7f32; 3]; body.positions.len()],
+    };
     preview::views(&body.positions, &body.triangles, &colours, &preview::FRONT_SIDE_BACK, height)
 }

@@ -7,7 +7,7 @@
 //! (the paper's d_{i→j}) moves the body's outline onto the photo's.
 
 use anyhow::{Context as _, Result};
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
 
 use crate::body::{Body, Template};
 use crate::photo::{self, Landmarks, Photo};
@@ -268,12 +268,13 @@ impl Problem<'_> {
         Camera { scale, cx: p[BETAS + 7], cy: p[BETAS + 8] + scale * lowest }
     }
 
-    /// Poses the body for `p` into `self.posed`, returning the pose.
-    fn pose(&mut self, p: &[f64]) -> Pose {
+    /// Poses the body for `p` into `self.posed`, returning the pose and its bone transforms.
+    fn pose(&mut self, p: &[f64]) -> (Pose, Vec<Isometry3<f64>>) {
         self.space.apply(&p[..BETAS], &mut self.scratch);
         let pose = frontal_pose(&self.scratch, &p[BETAS..BETAS + 6]);
-        skin::blend(&self.scratch, &skin::bone_transforms(&self.scratch, &pose), &mut self.posed);
-        pose
+        let transforms = skin::bone_transforms(&self.scratch, &pose);
+        skin::blend(&self.scratch, &transforms, &mut self.posed);
+        (pose, transforms)
     }
 
     fn render(&self, camera: &Camera) -> Raster {
@@ -283,7 +284,7 @@ impl Problem<'_> {
 
     fn cost(&mut self, p: &[f64]) -> f64 {
         self.evaluations += 1;
-        let pose = self.pose(p);
+        let (_, transforms) = self.pose(p);
         let camera = self.camera(p);
         let model = self.render(&camera).mask();
         let t = self.target;
@@ -295,7 +296,6 @@ impl Problem<'_> {
             Some(l) => l.points().iter().zip(t.landmarks.points()).map(|(a, b)| geman_mcclure((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2), sigma)).sum::<f64>(),
             None => 7.0,
         };
-        let transforms = skin::bone_transforms(&self.scratch, &pose);
         let joints: f64 = t
             .keypoints
             .0
@@ -396,14 +396,13 @@ pub fn fit(space: &ShapeSpace, photo: &Photo, keypoints: &Keypoints, height: Opt
     let mut steps: Vec<f64> = (0..PARAMETERS).map(|k| if k < BETAS { 0.25 } else if k < BETAS + 6 { 0.05 } else if k == BETAS + 6 { 0.01 } else { 1.0 }).collect();
     pattern_search(&mut |x| problem.cost(x), &mut p, &mut steps, &bounds, 3000, progress);
 
-    let pose = problem.pose(&p);
+    let (pose, transforms) = problem.pose(&p);
     let camera = problem.camera(&p);
     let raster = problem.render(&camera);
     let iou_shape = iou(&raster.mask(), &target.mask);
     let mut fitted = problem.scratch.clone();
     let displacement = outline_displacement(&fitted, &problem.posed, &camera, &raster, &target)?;
     // Back to the rest pose through each vertex's blended skinning rotation.
-    let transforms = skin::bone_transforms(&fitted, &pose);
     for (v, d) in displacement.iter().enumerate() {
         let a: Matrix3<f64> = fitted.skin[v].iter().map(|&(b, w)| transforms[b as usize].rotation.to_rotation_matrix().into_inner() * w as f64).sum();
         fitted.positions[v] += a.try_inverse().unwrap_or_else(Matrix3::identity) * d;

@@ -68,6 +68,16 @@ pub fn camera_for(height: f64, width: u32, photo_height: u32) -> Camera {
     Camera { scale, cx: width as f64 / 2.0, cy: 0.9 * photo_height as f64 }
 }
 
+/// The body in the frontal pose `angles` (see [`crate::fit::POSE_ANGLES`]), filling 80 % of a
+/// `width`×`height` photo: the photo, the posed vertices, and the body's posed height.
+pub fn photo(body: &Body, angles: &[f64], width: u32, height: u32) -> (RgbImage, Vec<Vector3<f64>>, f64) {
+    let mut posed = Vec::new();
+    skin::blend(body, &skin::bone_transforms(body, &crate::fit::frontal_pose(body, angles)), &mut posed);
+    let tall = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
+    let image = render(body, &posed, &outfit(body), &camera_for(tall, width, height), width, height);
+    (image, posed, tall)
+}
+
 /// The colours as stored: linear → sRGB bytes.
 pub fn srgb(c: [f32; 3]) -> [u8; 3] {
     c.map(|v| (255.0 * v.clamp(0.0, 1.0).powf(1.0 / 2.2)).round() as u8)

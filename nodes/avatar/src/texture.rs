@@ -119,7 +119,8 @@ pub fn recover(body: &Body, posed: &[Vector3<f64>], photo: &RgbImage, mask: &[bo
     let points: Vec<Vector3<f64>> = texels.iter().map(|t| t.rest).collect();
     let grid = Grid::new(&points, 0.01);
     let neighbours: Vec<Vec<usize>> = texels.iter().map(|t| if t.kind == Kind::Seen { Vec::new() } else { grid.k_nearest(&points, &t.rest, 11).into_iter().skip(1).collect() }).collect();
-    let mut colours: Vec<[f32; 3]> = texels.iter().map(|t| if t.kind == Kind::Seen { t.colour } else { priors[t.part] }).collect();
+    let prior: Vec<[f32; 3]> = texels.iter().map(|t| priors[t.part]).collect();
+    let mut colours: Vec<[f32; 3]> = texels.iter().zip(&prior).map(|(t, p)| if t.kind == Kind::Seen { t.colour } else { *p }).collect();
     let mut iterations = 0;
     loop {
         iterations += 1;
@@ -131,7 +132,7 @@ pub fn recover(body: &Body, posed: &[Vector3<f64>], photo: &RgbImage, mask: &[bo
             let mean: [f32; 3] = std::array::from_fn(|c| neighbours[i].iter().map(|&j| colours[j][c]).sum::<f32>() / neighbours[i].len() as f32);
             let next: [f32; 3] = match t.kind {
                 Kind::Band => mean,
-                _ => std::array::from_fn(|c| (priors[t.part][c] + LAMBDA_NN * mean[c]) / (1.0 + LAMBDA_NN)),
+                _ => std::array::from_fn(|c| (prior[i][c] + LAMBDA_NN * mean[c]) / (1.0 + LAMBDA_NN)),
             };
             change = change.max((0..3).map(|c| (next[c] - colours[i][c]).abs()).fold(0.0, f32::max));
             colours[i] = next;
@@ -190,4 +191,14 @@ fn dilate(texture: &mut RgbImage, used: &mut [bool], passes: usize) {
 pub fn vertex_colours(body: &Body, texture: &RgbImage) -> Vec<[f32; 3]> {
     let (w, h) = texture.dimensions();
     body.render.uvs.iter().map(|uv| bilinear(texture, uv[0] as f64 * w as f64, (1.0 - uv[1] as f64) * h as f64)).collect()
+}
+
+/// Each body vertex's texture colour in linear light (0–1), for drawing the deforming mesh
+/// (where a UV seam splits a vertex, one side's colour).
+pub fn linear_body_colours(body: &Body, texture: &RgbImage) -> Vec<[f32; 3]> {
+    let mut out = vec![[0.0; 3]; body.positions.len()];
+    for (r, c) in vertex_colours(body, texture).into_iter().enumerate() {
+        out[body.render.source[r] as usize] = c.map(|v| v.powf(2.2));
+    }
+    out
 }

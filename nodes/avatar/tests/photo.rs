@@ -21,11 +21,8 @@ fn truth() -> Shape {
 /// The truth body, its photo (400×600) and its height.
 fn rendered(template: &Template) -> (Body, RgbImage, f64) {
     let body = template.body(&truth()).unwrap();
-    let mut posed = Vec::new();
-    skin::blend(&body, &skin::bone_transforms(&body, &fit::frontal_pose(&body, &ANGLES)), &mut posed);
-    let height = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
-    let camera = synthetic::camera_for(height, 400, 600);
-    (body.clone(), synthetic::render(&body, &posed, &synthetic::outfit(&body), &camera, 400, 600), height)
+    let (image, _, height) = synthetic::photo(&body, &ANGLES, 400, 600);
+    (body, image, height)
 }
 
 fn head(b: &Body, name: &str) -> Vector3<f64> {
@@ -63,11 +60,7 @@ fn an_avatar_from_a_rendered_photo_matches_its_silhouette_shape_and_colours() {
     // The front of the texture is the photo: the avatar drawn back through the fitted camera
     // in its texture's colours matches the photo's pixels.
     let colours = texture::vertex_colours(body, &built.texture.texture);
-    let mut per_vertex = vec![[0f32; 3]; body.positions.len()];
-    for (r, c) in colours.iter().enumerate() {
-        per_vertex[body.render.source[r] as usize] = c.map(|v| v.powf(2.2));
-    }
-    let again = synthetic::render(body, &f.posed, &per_vertex, &f.camera, 400, 600);
+    let again = synthetic::render(body, &f.posed, &texture::linear_body_colours(body, &built.texture.texture), &f.camera, 400, 600);
     let both: Vec<(Rgb<u8>, Rgb<u8>)> = image.pixels().zip(again.pixels()).filter(|(a, b)| a.0 != synthetic::BACKDROP && b.0 != synthetic::BACKDROP).map(|(a, b)| (*a, *b)).collect();
     let error = both.iter().map(|(a, b)| (0..3).map(|k| (a.0[k] as f32 - b.0[k] as f32).abs()).sum::<f32>() / 3.0).sum::<f32>() / both.len() as f32;
     // Drawing re-shades the already shaded texture, so only a rough match is expected.
