@@ -24,10 +24,10 @@ fn deforms_the_bundled_avatar_by_the_generators_stream_and_skips_bad_joint_state
         0,
         &["--seconds", "10"],
     );
-    // Markers and joint states in subscribers of their own: Python takes about a second to
+    // Markers and joint states in subscribers of their own: Python takes a second or more to
     // decode a marker (80,268 points and colours) and tens of ms a mesh, which would hold back
-    // one loop reading them all.
-    let (marker_sub, marker_out) = cyclone_subscriber(domain, &[("/avatar/marker", "visualization_msgs/msg/Marker")], 0, &["--seconds", "10"]);
+    // one loop reading them all. The marker subscriber waits for its two however long that takes.
+    let (marker_sub, marker_out) = cyclone_subscriber(domain, &[("/avatar/marker", "visualization_msgs/msg/Marker")], 2, &[]);
     let (joint_sub, joint_out) = cyclone_subscriber(domain, &[("/joint_states", "sensor_msgs/msg/JointState")], 0, &["--seconds", "10"]);
     let mut avatar = a2v(domain).args(["run", "avatar", "--ros-args", "-p", "marker_rate:=0.5"]).stderr(Stdio::piped()).spawn().unwrap();
     let mut generator = a2v(domain).args(["--threads", "1", "run", "motion_generator", "--ros-args", "-p", "action:=walk", "-p", "length:=400"]).stderr(Stdio::piped()).spawn().unwrap();
@@ -88,8 +88,10 @@ fn deforms_the_bundled_avatar_by_the_generators_stream_and_skips_bad_joint_state
         assert_eq!(m["header"]["frame_id"], "world");
     }
 
-    // Rate-limited: at 20 Hz there would be over a hundred.
-    assert!((1..=8).contains(&markers.len()), "{} markers at 0.5 Hz", markers.len());
+    // Rate-limited to 0.5 Hz of stream time: at the stream's 20 Hz they would be 50 ms apart.
+    assert_eq!(markers.len(), 2);
+    let apart = stamp(&markers[1]) - stamp(&markers[0]);
+    assert!((2_000_000_000..2_100_000_000).contains(&apart), "markers {apart} ns apart at 0.5 Hz");
     assert_eq!(markers[0]["type"], 11, "TRIANGLE_LIST");
     assert_eq!(markers[0]["points"]["len"].as_u64(), markers[0]["colors"]["len"].as_u64());
 

@@ -3,7 +3,6 @@
 //! posed it), the latched avatar/topology, and an RViz marker at its own rate.
 
 use std::collections::VecDeque;
-use std::time::{Duration, Instant};
 
 use a2v_graph::{qos, Node, ParamSpec};
 use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
@@ -28,7 +27,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("arap_iterations", 2i64, "ARAP local/global iterations per frame"),
         ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
         ParamSpec::new("frame_prefix", "", "the skeleton's tf frame prefix (its generator's frame_prefix), to find its root on /tf"),
-        ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second at most (0: none); each carries the whole mesh"),
+        ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second of the stream at most (0: none); each carries the whole mesh"),
     ]
 }
 
@@ -91,8 +90,10 @@ pub async fn run(mut node: Node) -> Result<()> {
     let (body, texture) = load(p.str("avatar"), resolution, &node)?;
     let deformer = Deformer::new(&body, method, p.f64("target_weight"))?;
     let mut avatar = Avatar::new(body, deformer);
+    // In stream time (the joint states' stamps), so that a node running behind, or a bag
+    // replayed fast, sends no more markers per second of motion than asked.
     let marker_period = match p.f64("marker_rate") {
-        r if r > 0.0 && r.is_finite() => Some(Duration::from_secs_f64(1.0 / r)),
+        r if r > 0.0 && r.is_finite() => Some((1e9 / r) as i64),
         _ => None,
     };
     let topology_id = 1;
@@ -105,7 +106,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     let (mut descriptions, mut joints, mut tf) = (std::pin::pin!(descriptions.async_stream()), std::pin::pin!(joints.async_stream()), std::pin::pin!(tf.async_stream()));
     let mut roots = Roots { child: format!("{}base_link", p.str("frame_prefix")), recent: VecDeque::new() };
     let colors = crate::ros::colours(&avatar.body, texture.as_ref());
-    let mut last_marker: Option<Instant> = None;
+    let mut last_marker: Option<i64> = None;
     let mut topology_sent = false;
     node.info(format!("avatar of {} vertices, deformed by {method:?}; waiting for robot_description", avatar.body.positions.len()));
     let shutdown = node.shutdown().clone();
@@ -148,8 +149,10 @@ pub async fn run(mut node: Node) -> Result<()> {
                     }
                     mesh_out.async_publish(crate::ros::mesh(&avatar.body, &deformed, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/mesh: {e:?}"))?;
                     if let Some(period) = marker_period {
-                        if last_marker.is_none_or(|t| t.elapsed() >= period) {
-                            last_marker = Some(Instant::now());
+                        let stamp = header.stamp.as_nanos();
+                        // A stamp before the last marker's: the stream started over.
+                        if last_marker.is_none_or(|t| !(0..period).contains(&(stamp - t))) {
+                            last_marker = Some(stamp);
                             marker_out.async_publish(crate::ros::marker(&avatar.body, &deformed, &colors, header)).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/marker: {e:?}"))?;
                         }
                     }
