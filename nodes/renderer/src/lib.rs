@@ -1,0 +1,10 @@
+//! motion2video's last step, the paper's "Rendering": the deforming avatar from four cameras at
+//! half its height, lit by a directional and a spot light from above, with shadows; a software
+//! rasterizer (no GPU here), image topics, video files and contact sheets, and the renderer node.
+
+pub mod camera;
+pub mod raster;
+pub mod scene;
+pub mod shadow;
+pub mod render;
+pub mod shapes;

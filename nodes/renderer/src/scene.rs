@@ -1,0 +1,140 @@
+//! What is drawn: the body's triangles, its per-frame positions and normals, its surface
+//! colour (a texture or vertex colours), the ground and sky, and the two lights from above.
+
+use nalgebra::{Point3, Vector3};
+
+/// The parts of a body that stay fixed while it moves (the avatar's latched topology).
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub triangles: Vec<[u32; 3]>,
+    pub vertex_count: usize,
+    /// Linear-light albedo per vertex, used where there is no texture.
+    pub colours: Vec<[f32; 3]>,
+    /// Texture coordinates per vertex (v up, as glTF and the avatar write them).
+    pub uvs: Vec<[f32; 2]>,
+    pub texture: Option<Texture>,
+    /// Strength of the Blinn-Phong highlight (cloth and skin: a little).
+    pub specular: f32,
+}
+
+/// An RGB texture in linear light.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    pub width: usize,
+    pub height: usize,
+    pub texels: Vec<[f32; 3]>,
+}
+
+/// sRGB-encoded 0–1 to linear light.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+pub fn linear_to_srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.0031308 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+impl Texture {
+    /// From 8-bit sRGB rows.
+    pub fn from_srgb8(width: usize, height: usize, rgb: &[u8]) -> Self {
+        let lut: Vec<f32> = (0..256).map(|v| srgb_to_linear(v as f32 / 255.0)).collect();
+        let texels = rgb.chunks_exact(3).map(|p| [lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]]).collect();
+        Texture { width, height, texels }
+    }
+
+    /// Bilinear, clamped at the borders; texel centres at half-integers.
+    pub fn sample(&self, uv: [f32; 2]) -> [f32; 3] {
+        let x = (uv[0] * self.width as f32 - 0.5).clamp(0.0, self.width as f32 - 1.0);
+        let y = ((1.0 - uv[1]) * self.height as f32 - 0.5).clamp(0.0, self.height as f32 - 1.0);
+        let (x0, y0) = (x as usize, y as usize);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let t = |x: usize, y: usize| self.texels[y * self.width + x];
+        let (a, b, c, d) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
+        std::array::from_fn(|k| (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy)
+    }
+}
+
+/// One frame of the body: world positions and normals per vertex.
+#[derive(Clone, Debug, Default)]
+pub struct Pose {
+    pub positions: Vec<Point3<f32>>,
+    pub normals: Vec<Vector3<f32>>,
+}
+
+impl Pose {
+    /// Lowest and highest corners of the axis-aligned box around the body.
+    pub fn bounds(&self) -> Option<(Point3<f32>, Point3<f32>)> {
+        let first = *self.positions.first()?;
+        Some(self.positions.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Lights {
+    /// Direction the directional light shines in (pointing down).
+    pub sun_direction: Vector3<f64>,
+    pub sun_colour: [f32; 3],
+    /// The spot light's height above the subject's feet, and its cone.
+    pub spot_height: f64,
+    pub spot_colour: [f32; 3],
+    pub spot_inner_degrees: f64,
+    pub spot_outer_degrees: f64,
+    /// Hemisphere ambient: from the sky above and bounced from the ground below.
+    pub sky_ambient: [f32; 3],
+    pub ground_ambient: [f32; 3],
+    pub shadows: bool,
+}
+
+impl Default for Lights {
+    fn default() -> Self {
+        Lights {
+            sun_direction: Vector3::new(-0.35, 0.45, -1.0).normalize(),
+            sun_colour: [1.6, 1.55, 1.45],
+            spot_height: 3.2,
+            spot_colour: [1.4, 1.4, 1.35],
+            spot_inner_degrees: 22.0,
+            spot_outer_degrees: 32.0,
+            sky_ambient: [0.22, 0.25, 0.30],
+            ground_ambient: [0.10, 0.09, 0.08],
+            shadows: true,
+        }
+    }
+}
+
+/// The ground plane and what lies beyond it.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    pub ground_height: f64,
+    /// Two tile albedos of a checkerboard, in linear light, and the tile size in metres.
+    pub tiles: [[f32; 3]; 2],
+    pub tile_size: f64,
+    pub horizon_sky: [f32; 3],
+    pub zenith_sky: [f32; 3],
+}
+
+impl Default for Stage {
+    fn default() -> Self {
+        Stage {
+            ground_height: 0.0,
+            tiles: [[0.42, 0.42, 0.40], [0.33, 0.33, 0.32]],
+            tile_size: 0.5,
+            horizon_sky: [0.60, 0.66, 0.74],
+            zenith_sky: [0.22, 0.34, 0.55],
+        }
+    }
+}
+
+impl Stage {
+    pub fn ground_albedo(&self, x: f64, y: f64) -> [f32; 3] {
+        let (i, j) = ((x / self.tile_size).floor() as i64, (y / self.tile_size).floor() as i64);
+        self.tiles[(i + j).rem_euclid(2) as usize]
+    }
+
+    /// The sky in a direction of the given elevation (its sine).
+    pub fn sky(&self, up: f32) -> [f32; 3] {
+        let t = up.clamp(0.0, 1.0).sqrt();
+        std::array::from_fn(|k| self.horizon_sky[k] * (1.0 - t) + self.zenith_sky[k] * t)
+    }
+}

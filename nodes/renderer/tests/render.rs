@@ -1,0 +1,130 @@
+//! The rasterizer against analytic expectations: a sphere's silhouette area and depth, a lit
+//! sphere's Lambert shading, shadows where geometry says they fall, and mirror-symmetric views.
+
+use a2v_renderer::camera::{Camera, Intrinsics, Subject};
+use a2v_renderer::render::{Frame, Renderer};
+use a2v_renderer::scene::{srgb_to_linear, Lights, Stage};
+use a2v_renderer::shapes::{body, sphere};
+use nalgebra::{Point3, Vector3};
+
+const SKY_BLUE: [f32; 3] = [0.0, 0.0, 0.8];
+
+/// Lit by the sun alone, no ambient, and a plain blue sky with the ground out of sight.
+fn sun_only(direction: Vector3<f64>, shadows: bool) -> (Lights, Stage) {
+    let lights = Lights { sun_direction: direction.normalize(), sun_colour: [1.0; 3], spot_colour: [0.0; 3], sky_ambient: [0.0; 3], ground_ambient: [0.0; 3], shadows, ..Lights::default() };
+    let stage = Stage { ground_height: -1e4, horizon_sky: SKY_BLUE, zenith_sky: SKY_BLUE, ..Stage::default() };
+    (lights, stage)
+}
+
+fn linear(frame: &Frame, x: usize, y: usize) -> [f32; 3] {
+    let i = (y * frame.width + x) * 3;
+    std::array::from_fn(|k| srgb_to_linear(frame.rgb[i + k] as f32 / 255.0))
+}
+
+fn subject() -> Subject {
+    Subject { centre: [0.0, 0.0], ground: 0.0, height: 1.0, reach: 0.5 }
+}
+
+#[test]
+fn a_sphere_covers_its_projected_disc_at_its_depth_and_is_lit_as_lambert_says() {
+    let (radius, distance) = (0.5f64, 3.0f64);
+    let (surface, pose) = body(vec![sphere(Point3::new(0.0, 0.0, 1.0), radius as f32, 96, 192)], [0.8, 0.0, 0.0]);
+    let light = Vector3::new(-1.0, 0.5, -0.5);
+    let (lights, stage) = sun_only(light, false);
+    let mut renderer = Renderer::new(lights, stage, 256, 2);
+    let k = Intrinsics::from_fov(256, 256, 30.0);
+    let camera = Camera::look_at("c", k.clone(), Point3::new(distance, 0.0, 1.0), Point3::new(0.0, 0.0, 1.0), Vector3::z());
+    let frame = &renderer.render(&surface, &pose, std::slice::from_ref(&camera), &subject())[0];
+
+    // Coverage from the blue that the sky lends a pixel (the body has none), summed with the
+    // anti-aliased edge fractions: the area of the disc the sphere projects to.
+    let covered: f64 = (0..256).flat_map(|y| (0..256).map(move |x| (x, y))).map(|(x, y)| 1.0 - (linear(frame, x, y)[2] / SKY_BLUE[2]) as f64).sum();
+    let rho = k.fx * radius / (distance * distance - radius * radius).sqrt();
+    let disc = std::f64::consts::PI * rho * rho;
+    assert!((covered / disc - 1.0).abs() < 0.01, "covered {covered:.1} px² of a {disc:.1} px² disc");
+
+    let depth = renderer.depth(0);
+    let centre = depth[128 * 256 + 128] as f64;
+    assert!((centre - (distance - radius)).abs() < 2e-3, "depth {centre} at the centre");
+    assert!(depth[5].is_infinite(), "sky in the corner");
+
+    // Lambert: radiance = albedo × N·L where the ray meets the exact sphere.
+    let to_light = -light.normalize();
+    let (mut worst, mut unlit) = (0.0f64, 0);
+    for (x, y) in [(128, 128), (100, 110), (150, 140), (128, 90), (110, 160), (160, 100), (185, 165), (175, 185)] {
+        let ray = Vector3::new((x as f64 + 0.5 - k.cx) / k.fx, (y as f64 + 0.5 - k.cy) / k.fy, 1.0).normalize();
+        let world = Vector3::new(-ray.z, ray.x, -ray.y);
+        let eye = Vector3::new(distance, 0.0, 1.0);
+        let (b, c) = (world.dot(&(eye - Vector3::new(0.0, 0.0, 1.0))), (eye - Vector3::new(0.0, 0.0, 1.0)).norm_squared() - radius * radius);
+        let t = -b - (b * b - c).sqrt();
+        let normal = (eye + world * t - Vector3::new(0.0, 0.0, 1.0)) / radius;
+        let expected = 0.8 * normal.dot(&to_light).max(0.0);
+        let got = linear(frame, x, y)[0] as f64;
+        worst = worst.max((got - expected).abs());
+        unlit += (expected == 0.0) as usize;
+    }
+    assert!(worst < 0.012, "Lambert off by {worst}");
+    assert!(unlit > 0, "some pixels checked are turned from the light, and black");
+}
+
+#[test]
+fn shadows_fall_where_the_light_says() {
+    for slant in [0.0f64, 0.5] {
+        let (surface, pose) = body(vec![sphere(Point3::new(0.0, 0.0, 1.0), 0.3, 32, 64)], [0.8, 0.8, 0.8]);
+        let (mut lights, mut stage) = sun_only(Vector3::new(slant, 0.0, -1.0), true);
+        lights.sky_ambient = [0.1; 3];
+        stage.ground_height = 0.0;
+        stage.tiles = [[0.5; 3]; 2];
+        let mut renderer = Renderer::new(lights, stage, 512, 2);
+        let k = Intrinsics::from_fov(256, 256, 60.0);
+        let camera = Camera::look_at("c", k, Point3::new(0.0, -3.0, 2.5), Point3::new(0.0, 0.0, 0.3), Vector3::z());
+        let frame = &renderer.render(&surface, &pose, std::slice::from_ref(&camera), &subject())[0];
+        let on_ground = |x: f64, y: f64| {
+            let (u, v, _) = camera.project(&Point3::new(x, y, 0.0)).unwrap();
+            linear(frame, u as usize, v as usize)[0]
+        };
+        // The sphere's centre, 1 m up, casts its shadow `slant` metres along x.
+        let (shadow, lit) = (on_ground(slant, 0.0), on_ground(slant + 0.8, 0.0));
+        assert!(shadow < 0.1 && lit > 0.3, "slant {slant}: {shadow} in the shadow, {lit} beside it");
+        let opposite = on_ground(-slant - 0.45, 0.0);
+        assert!(opposite > 0.3, "slant {slant}: no shadow on the far side ({opposite})");
+    }
+}
+
+#[test]
+fn the_left_view_of_a_left_right_symmetric_body_mirrors_the_right_view() {
+    // A body facing +x, symmetric under y → -y but not front to back: a torso, two arms, and a
+    // head pushed forward.
+    let parts = vec![
+        sphere(Point3::new(0.0, 0.0, 1.0), 0.35, 24, 48),
+        sphere(Point3::new(0.05, 0.45, 1.15), 0.12, 16, 32),
+        sphere(Point3::new(0.05, -0.45, 1.15), 0.12, 16, 32),
+        sphere(Point3::new(0.15, 0.0, 1.55), 0.15, 16, 32),
+    ];
+    let (surface, pose) = body(parts, [0.7, 0.5, 0.4]);
+    let lights = Lights { sun_direction: Vector3::new(0.4, 0.0, -1.0), ..Lights::default() };
+    let stage = Stage { tiles: [[0.4; 3]; 2], ..Stage::default() };
+    let mut renderer = Renderer::new(lights, stage, 512, 2);
+    let specs = a2v_renderer::camera::paper_views(128, 40.0);
+    let subject = Subject { centre: [0.0, 0.0], ground: 0.0, height: 1.7, reach: 0.6 };
+    let cameras: Vec<Camera> = specs.iter().map(|s| s.camera(&subject)).collect();
+    let frames = renderer.render(&surface, &pose, &cameras, &subject);
+    let (left, right) = (&frames[1], &frames[3]);
+    let mut differences = Vec::new();
+    for y in 0..128 {
+        for x in 0..128 {
+            for k in 0..3 {
+                let a = left.rgb[(y * 128 + x) * 3 + k] as i32;
+                let b = right.rgb[(y * 128 + 127 - x) * 3 + k] as i32;
+                differences.push((a - b).abs());
+            }
+        }
+    }
+    let mean = differences.iter().sum::<i32>() as f64 / differences.len() as f64;
+    let large = differences.iter().filter(|&&d| d > 24).count() as f64 / differences.len() as f64;
+    assert!(mean < 1.0 && large < 0.01, "mean difference {mean}, {:.2}% above 24", 100.0 * large);
+    // And the front is not the back's mirror (the head leans forward): the test can tell.
+    let (front, back) = (&frames[0], &frames[2]);
+    let differ = (0..128 * 128 * 3).filter(|&i| (front.rgb[i] as i32 - back.rgb[(i / 384) * 384 + (127 - (i % 384) / 3) * 3 + i % 3] as i32).abs() > 24).count();
+    assert!(differ > 100, "front and back mirror each other ({differ} differing values)");
+}
