@@ -141,7 +141,7 @@ fn photo(args: PhotoArgs) -> Result<()> {
 
 /// The rig poses of a motion, through the messages the generator publishes (grounded as it
 /// grounds its stream) and the retargeting the avatar node does.
-fn rig_poses(skeleton: &Skeleton, body: &Body, motion: &[Vec<Vector3<f64>>]) -> Result<Vec<Pose>> {
+pub(crate) fn rig_poses(skeleton: &Skeleton, body: &Body, motion: &[Vec<Vector3<f64>>]) -> Result<Vec<Pose>> {
     let urdf = Urdf::parse(&urdf::to_urdf(skeleton, &skeleton.bone_lengths(&motion[0])))?;
     let retarget = Retarget::new(body, urdf.clone())?;
     let frame = |index: usize| Frame { clip_id: 0, index, positions: motion[index].clone(), started: None };

@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
 mod avatar;
 mod bench;
 mod motion;
+mod render;
 
 #[derive(Parser)]
 #[command(name = "a2v", version, about = "action2video as a ROS 2 node graph")]
@@ -118,6 +119,14 @@ enum BenchCommand {
         #[arg(long)]
         no_igl: bool,
     },
+    /// Rendering the bundled avatar from the paper's four views, with and without shadows.
+    Render {
+        #[arg(long, default_value_t = 60)]
+        frames: usize,
+        /// Where to save the four views of one frame.
+        #[arg(long, default_value = "out/bench/render_views.png")]
+        picture: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -174,6 +183,7 @@ fn kinds() -> Vec<NodeKind> {
         NodeKind { exec: "recorder", description: "records topics to a rosbag2 MCAP bag", params: recorder::recorder_params, run: |n| Box::pin(recorder::run_recorder(n)) },
         NodeKind { exec: "motion_generator", description: "streams generated motions as joint states and tf", params: a2v_motion_generator::node::params, run: |n| Box::pin(a2v_motion_generator::node::run(n)) },
         NodeKind { exec: "avatar", description: "poses the body by the joint states and publishes its deformed mesh", params: a2v_avatar::node::params, run: |n| Box::pin(a2v_avatar::node::run(n)) },
+        NodeKind { exec: "renderer", description: "renders the avatar's meshes from the cameras and publishes their images", params: a2v_renderer::node::params, run: |n| Box::pin(a2v_renderer::node::run(n)) },
         NodeKind { exec: "player", description: "plays a rosbag2 MCAP bag", params: recorder::player_params, run: |n| Box::pin(recorder::run_player(n)) },
     ]
 }
@@ -265,6 +275,10 @@ async fn run(cli: Cli) -> Result<()> {
             BenchCommand::Avatar { frames, no_igl } => {
                 let python = (!no_igl).then(|| std::env::var("A2V_BENCH_PYTHON").context("A2V_BENCH_PYTHON is unset: run `source \"$(bash scripts/setup.sh bench)\"`, or pass --no-igl")).transpose()?;
                 println!("{}", tokio::task::spawn_blocking(move || avatar::bench(frames, python.as_deref())).await??);
+                Ok(())
+            }
+            BenchCommand::Render { frames, picture } => {
+                print!("{}", tokio::task::spawn_blocking(move || render::bench(frames, &picture)).await??);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {

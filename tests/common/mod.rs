@@ -156,3 +156,15 @@ pub fn received(out: BufReader<std::process::ChildStdout>, mut child: Child) -> 
     assert!(status.success(), "the Cyclone subscriber missed samples ({} received)", lines.len());
     lines
 }
+
+/// The child's exit status, or None if it is still running after `limit`.
+pub fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
+    let start = Instant::now();
+    while start.elapsed() < limit {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(status);
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    None
+}

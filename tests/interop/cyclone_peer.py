@@ -2,8 +2,9 @@
 
   sub TOPIC=TYPE[@latched]... --count N --timeout S [--seconds S]
       subscribes (reliable; transient local with @latched) and prints one JSON line per sample:
-      {topic, value}; image data is replaced by its SHA-256 ("data_sha256") and length. Exits
-      after N samples per topic, or after --seconds whatever arrived.
+      {topic, value}; image data is replaced by its SHA-256 ("data_sha256") and length, and with
+      --save DIR also written there raw (the file named in "saved"). Exits after N samples per
+      topic, or after --seconds whatever arrived.
   pub --timeout S
       reads JSON lines {topic, type, value} on stdin, waits until each topic has a matched
       reader, publishes them in order, and waits for acknowledgement before exiting.
@@ -11,11 +12,12 @@
 import argparse
 import hashlib
 import json
+import os
 import sys
 import time
 
 from summary import summarise
-from ros_idl import LATCHED, RELIABLE, TYPES, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
+from ros_idl import LATCHED, RELIABLE, TYPES, CompressedImage, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
@@ -45,9 +47,15 @@ def subscribe(args):
                 if not hasattr(sample, '__annotations__') or type(sample).__name__ == 'InvalidSample':
                     continue
                 value = plain(sample)
-                if isinstance(sample, Image):
+                if isinstance(sample, (Image, CompressedImage)):
                     data = bytes(sample.data)
                     value['data'] = {'data_sha256': hashlib.sha256(data).hexdigest(), 'len': len(data)}
+                    if args.save:
+                        stamp = sample.header.stamp
+                        path = os.path.join(args.save, f'{name.strip("/").replace("/", "_")}_{stamp.sec}_{stamp.nanosec:09d}.raw')
+                        with open(path, 'wb') as f:
+                            f.write(data)
+                        value['saved'] = path
                 value = summarise(value)
                 got[name] += 1
                 print(json.dumps({'topic': name, 'value': value}), flush=True)
@@ -88,6 +96,7 @@ s.add_argument('topics', nargs='+')
 s.add_argument('--count', type=int, default=1)
 s.add_argument('--timeout', type=float, default=30)
 s.add_argument('--seconds', type=float)
+s.add_argument('--save', help='folder to write image data into')
 p = sub.add_parser('pub')
 p.add_argument('--timeout', type=float, default=30)
 args = parser.parse_args()

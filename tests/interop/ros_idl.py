@@ -18,7 +18,7 @@ os.environ['CYCLONEDDS_URI'] = (
 
 from cyclonedds.core import Policy, Qos  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float32, float64, int32, int64, sequence, uint8, uint32, uint64  # noqa: E402
+from cyclonedds.idl.types import array, float32, float64, int32, int64, sequence, uint8, uint32, uint64  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 
@@ -182,6 +182,30 @@ class CompressedImage(IdlStruct, typename='sensor_msgs::msg::dds_::CompressedIma
 
 
 @dataclass
+class RegionOfInterest(IdlStruct, typename='sensor_msgs::msg::dds_::RegionOfInterest_'):
+    x_offset: uint32
+    y_offset: uint32
+    height: uint32
+    width: uint32
+    do_rectify: bool
+
+
+@dataclass
+class CameraInfo(IdlStruct, typename='sensor_msgs::msg::dds_::CameraInfo_'):
+    header: Header
+    height: uint32
+    width: uint32
+    distortion_model: str
+    d: sequence[float64]
+    k: array[float64, 9]
+    r: array[float64, 9]
+    p: array[float64, 12]
+    binning_x: uint32
+    binning_y: uint32
+    roi: RegionOfInterest
+
+
+@dataclass
 class UVCoordinate(IdlStruct, typename='visualization_msgs::msg::dds_::UVCoordinate_'):
     u: float32
     v: float32
@@ -223,6 +247,8 @@ TYPES = {
     'sensor_msgs/msg/JointState': JointState,
     'tf2_msgs/msg/TFMessage': TFMessage,
     'sensor_msgs/msg/Image': Image,
+    'sensor_msgs/msg/CompressedImage': CompressedImage,
+    'sensor_msgs/msg/CameraInfo': CameraInfo,
     'std_msgs/msg/String': String,
     'rcl_interfaces/msg/Log': Log,
     'action2video_msgs/msg/ActionCommand': ActionCommand,

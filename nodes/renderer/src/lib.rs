@@ -8,3 +8,6 @@ pub mod scene;
 pub mod shadow;
 pub mod render;
 pub mod shapes;
+pub mod ros;
+pub mod video;
+pub mod node;

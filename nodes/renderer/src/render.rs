@@ -93,6 +93,19 @@ impl Renderer {
     }
 }
 
+/// 0 outside the cone (cosine below `outer`), 1 inside `inner`, smooth between.
+fn smoothstep((outer, inner): (f32, f32), cos: f32) -> f32 {
+    let t = ((cos - outer) / (inner - outer)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+struct GroundLight {
+    ambient: [f32; 3],
+    sun: [f32; 3],
+    spot_eye: Point3<f64>,
+    cones: (f32, f32),
+}
+
 struct Shared<'a> {
     renderer: &'a Renderer,
     surface: &'a Surface,
@@ -141,8 +154,14 @@ impl Shared<'_> {
 
         let lut = &self.renderer.to_srgb8;
         let mut rgb = vec![0u8; k.width * k.height * 3];
-        let ray_in_camera = |x: f32, y: f32| Vector3::new((x as f64 - k.cx) / k.fx, (y as f64 - k.cy) / k.fy, 1.0);
+        // A pixel's ray, in camera and in world coordinates, is affine in its coordinates.
+        let (ifx, ify) = (1.0 / k.fx, 1.0 / k.fy);
+        let ray_in_camera = |x: f32, y: f32| Vector3::new((x as f64 - k.cx) * ifx, (y as f64 - k.cy) * ify, 1.0);
         let to_world = r.transpose();
+        let (along_x, along_y) = (to_world.matrix().column(0) * ifx, to_world.matrix().column(1) * ify);
+        let origin = to_world.matrix().column(2) - along_x * k.cx - along_y * k.cy;
+        let world_ray = |x: f32, y: f32| origin + along_x * x as f64 + along_y * y as f64;
+        let ground_light = self.ground_light();
         for y in 0..k.height {
             for x in 0..k.width {
                 let base = (y * k.width + x) * 4;
@@ -162,16 +181,16 @@ impl Shared<'_> {
                         }
                     }
                     let (px, py) = if count == 4 { (x as f32 + 0.5, y as f32 + 0.5) } else { (x as f32 + SAMPLES[s][0], y as f32 + SAMPLES[s][1]) };
-                    let ray = ray_in_camera(px, py);
                     let c = match id {
-                        SKY => self.renderer.stage.sky((to_world * ray).normalize().z as f32),
-                        GROUND => {
-                            let dir = to_world * ray;
-                            let position = eye + dir * ((ground - eye.z) / dir.z);
-                            let albedo = self.renderer.stage.ground_albedo(position.x, position.y);
-                            self.shade(&Material { position, normal: Vector3::z(), albedo, specular: 0.0 }, &eye)
+                        SKY => {
+                            let dir = world_ray(px, py);
+                            self.renderer.stage.sky((dir.z / dir.norm()) as f32)
                         }
-                        id => match self.surface_point(id as usize, &in_camera, &ray) {
+                        GROUND => {
+                            let dir = world_ray(px, py);
+                            self.ground_colour(&ground_light, eye + dir * ((ground - eye.z) / dir.z))
+                        }
+                        id => match self.surface_point(id as usize, &in_camera, &ray_in_camera(px, py)) {
                             Some(m) => self.shade(&m, &eye),
                             None => [0.0; 3],
                         },
@@ -188,6 +207,40 @@ impl Shared<'_> {
             }
         }
         Frame { width: k.width, height: k.height, rgb }
+    }
+
+    /// The ground's light that is the same everywhere on it: the ambient from the sky above
+    /// and the sun's Lambert term on a horizontal plane.
+    fn ground_light(&self) -> GroundLight {
+        let l = &self.renderer.lights;
+        let sun = (-l.sun_direction.z).max(0.0) as f32;
+        GroundLight { ambient: l.sky_ambient, sun: l.sun_colour.map(|c| c * sun), spot_eye: self.renderer.spot_eye(self.subject), cones: self.cones() }
+    }
+
+    /// Cosines of the spot's outer and inner cone.
+    fn cones(&self) -> (f32, f32) {
+        let l = &self.renderer.lights;
+        (l.spot_outer_degrees.to_radians().cos() as f32, l.spot_inner_degrees.to_radians().cos() as f32)
+    }
+
+    /// [`Self::shade`] for the ground: no highlight, a vertical normal.
+    fn ground_colour(&self, g: &GroundLight, position: Point3<f64>) -> [f32; 3] {
+        let r = self.renderer;
+        let albedo = r.stage.ground_albedo(position.x, position.y);
+        let up = Vector3::z();
+        let mut light = g.ambient;
+        if g.sun[0] + g.sun[1] + g.sun[2] > 0.0 {
+            let lit = if r.lights.shadows { r.sun.light_at(&position, &up) } else { 1.0 };
+            (0..3).for_each(|k| light[k] += g.sun[k] * lit);
+        }
+        let to_spot = g.spot_eye - position;
+        let cos = (to_spot.z / to_spot.norm()) as f32;
+        let cone = smoothstep(g.cones, cos);
+        if cone > 0.0 {
+            let lit = cone * cos * if r.lights.shadows { r.spot.light_at(&position, &up) } else { 1.0 };
+            (0..3).for_each(|k| light[k] += r.lights.spot_colour[k] * lit);
+        }
+        std::array::from_fn(|k| albedo[k] * light[k])
     }
 
     /// The body where a camera ray meets triangle `id`, its attributes interpolated with
@@ -248,13 +301,9 @@ impl Shared<'_> {
             }
         };
         add(-lights.sun_direction, lights.sun_colour, 1.0, Some(&self.renderer.sun));
-        let spot_eye = self.renderer.spot_eye(self.subject);
-        let to_spot = (spot_eye - m.position).normalize();
+        let to_spot = (self.renderer.spot_eye(self.subject) - m.position).normalize();
         // The spot points straight down.
-        let cos = to_spot.z as f32;
-        let (outer, inner) = (lights.spot_outer_degrees.to_radians().cos() as f32, lights.spot_inner_degrees.to_radians().cos() as f32);
-        let cone = ((cos - outer) / (inner - outer)).clamp(0.0, 1.0);
-        add(to_spot, lights.spot_colour, cone * cone * (3.0 - 2.0 * cone), Some(&self.renderer.spot));
+        add(to_spot, lights.spot_colour, smoothstep(self.cones(), to_spot.z as f32), Some(&self.renderer.spot));
         std::array::from_fn(|k| m.albedo[k] * diffuse[k] + specular[k])
     }
 }

@@ -1,0 +1,195 @@
+//! The renderer node: hears the avatar's latched topology and its meshes; publishes, per
+//! camera, camera/<name>/image_raw (rgb8), camera_info and optionally image_raw/compressed,
+//! all stamped with the mesh's stamp, and the cameras' optical frames on /tf. When meshes come
+//! faster than it renders, it draws the newest. Asked to, it writes a GIF per view and a
+//! contact sheet when it stops.
+
+use std::path::PathBuf;
+
+use a2v_graph::{qos, Node, ParamSpec};
+use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
+use a2v_msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
+use a2v_msgs::std_msgs::Header;
+use a2v_msgs::tf2_msgs::TFMessage;
+use anyhow::{Context as _, Result};
+use futures::{FutureExt as _, StreamExt};
+use ros2_client::Publisher;
+
+use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
+use crate::render::{Frame, Renderer};
+use crate::ros::{self, Compression};
+use crate::scene::{Lights, Pose, Stage, Surface};
+use crate::video::{to_image, ContactSheet, Gif};
+
+pub fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("cameras", "", "a YAML cameras file (a list of name, width, height, fov_y or fx/fy/cx/cy, placement); empty: the paper's front, left, back and right views"),
+        ParamSpec::new("size", 512i64, "width and height of the paper's views, in pixels"),
+        ParamSpec::new("fov_y", 40.0, "vertical field of view of the paper's views, in degrees"),
+        ParamSpec::new("shadows", true, "shadow maps for the directional and the spot light"),
+        ParamSpec::new("shadow_map_size", 1024i64, "texels across each shadow map"),
+        ParamSpec::new("ground_height", 0.0, "height of the ground plane in the world frame"),
+        ParamSpec::new("threads", 0i64, "render threads (0: one per core)"),
+        ParamSpec::new("compression", "", "also publish image_raw/compressed: png, jpeg or jpeg:QUALITY (empty: no)"),
+        ParamSpec::new("frame_prefix", "", "prefix of the cameras' optical frame names on /tf"),
+        ParamSpec::new("output", "", "folder for a GIF per view and contact_sheet.png, written when the node stops (empty: none)"),
+        ParamSpec::new("video_fps", 20.0, "frame rate of the GIFs"),
+        ParamSpec::new("sheet_every", 6i64, "the contact sheet shows every Nth frame"),
+    ]
+}
+
+struct View {
+    spec: CameraSpec,
+    image: Publisher<Image>,
+    info: Publisher<CameraInfo>,
+    compressed: Option<Publisher<CompressedImage>>,
+    gif: Option<Gif>,
+}
+
+/// The latched body and what the cameras follow, fixed from its first mesh.
+struct Body {
+    topology_id: u32,
+    surface: Surface,
+    size: Option<(f64, f64)>,
+}
+
+fn subject(pose: &Pose, ground: f64, size: &mut Option<(f64, f64)>) -> Subject {
+    let n = pose.positions.len().max(1) as f64;
+    let (sx, sy) = pose.positions.iter().fold((0.0, 0.0), |(x, y), p| (x + p.x as f64, y + p.y as f64));
+    let centre = [sx / n, sy / n];
+    let (height, reach) = *size.get_or_insert_with(|| {
+        let top = pose.positions.iter().map(|p| p.z as f64).fold(ground, f64::max);
+        let reach = pose.positions.iter().map(|p| (p.x as f64 - centre[0]).hypot(p.y as f64 - centre[1])).fold(0.3, f64::max);
+        ((top - ground).max(0.5), reach)
+    });
+    Subject { centre, ground, height, reach }
+}
+
+pub async fn run(mut node: Node) -> Result<()> {
+    let p = node.params().clone();
+    let specs = match p.str("cameras") {
+        "" => {
+            let size = usize::try_from(p.i64("size")).ok().filter(|s| (16..=8192).contains(s)).context("size must be 16..8192 pixels")?;
+            paper_views(size, p.f64("fov_y"))
+        }
+        path => read_cameras(std::path::Path::new(path))?,
+    };
+    let compression = Compression::parse(p.str("compression"))?;
+    let output = Some(p.str("output")).filter(|o| !o.is_empty()).map(PathBuf::from);
+    if let Some(dir) = &output {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let shadow_map = usize::try_from(p.i64("shadow_map_size")).ok().filter(|s| (64..=8192).contains(s)).context("shadow_map_size must be 64..8192")?;
+    let threads = match p.i64("threads") {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => usize::try_from(n).ok().filter(|&n| n <= 256).context("threads must be 0..256")?,
+    };
+    let stage = Stage { ground_height: p.f64("ground_height"), ..Stage::default() };
+    let mut renderer = Renderer::new(Lights { shadows: p.bool("shadows"), ..Lights::default() }, stage, shadow_map, threads);
+    let prefix = p.str("frame_prefix").to_owned();
+
+    let mut views = Vec::new();
+    for spec in specs {
+        let base = format!("camera/{}", spec.name);
+        let gif = match &output {
+            Some(dir) => Some(Gif::create(&dir.join(format!("{}.gif", spec.name)), p.f64("video_fps"))?),
+            None => None,
+        };
+        views.push(View {
+            image: node.publisher::<Image>(&format!("{base}/image_raw"), qos::reliable())?,
+            info: node.publisher::<CameraInfo>(&format!("{base}/camera_info"), qos::reliable())?,
+            compressed: compression.map(|_| node.publisher::<CompressedImage>(&format!("{base}/image_raw/compressed"), qos::reliable())).transpose()?,
+            gif,
+            spec,
+        });
+    }
+    let mut sheet = output.as_ref().map(|_| ContactSheet::new(usize::try_from(p.i64("sheet_every")).unwrap_or(6), 160));
+    let tf_out = node.publisher::<TFMessage>("/tf", qos::reliable())?;
+    let topologies = node.subscription::<AvatarTopology>("avatar/topology", qos::latched())?;
+    let meshes = node.subscription::<DeformedMesh>("avatar/mesh", qos::reliable())?;
+    let (mut topologies, mut meshes) = (std::pin::pin!(topologies.async_stream()), std::pin::pin!(meshes.async_stream()));
+    let names: Vec<&str> = views.iter().map(|v| v.spec.name.as_str()).collect();
+    node.info(format!("{} cameras ({}), {threads} threads; waiting for avatar/topology", views.len(), names.join(", ")));
+    let mut body: Option<Body> = None;
+    let (mut rendered, mut late) = (0usize, 0usize);
+    let shutdown = node.shutdown().clone();
+    loop {
+        tokio::select! {
+            biased;
+            _ = shutdown.requested() => break,
+            topology = topologies.next() => match topology {
+                Some(Ok((t, _))) => match ros::surface(&t) {
+                    Ok(surface) => {
+                        node.info(format!("topology {}: {} vertices, {} triangles, {}", t.topology_id, surface.vertex_count, surface.triangles.len(), if surface.texture.is_some() { "textured" } else { "vertex colours" }));
+                        body = Some(Body { topology_id: t.topology_id, surface, size: None });
+                    }
+                    Err(e) => node.error(format!("skipped a topology: {e:#}")),
+                },
+                Some(Err(e)) => node.warn(format!("dropped an unreadable topology: {e:?}")),
+                None => {}
+            },
+            mesh = meshes.next() => match mesh {
+                Some(Ok((first, _))) => {
+                    let Some(b) = body.as_mut() else {
+                        node.warn("a mesh before any topology; skipped");
+                        continue;
+                    };
+                    // Meshes that queued while the last frame rendered are late: check them
+                    // all, draw the newest.
+                    let mut newest = None;
+                    let mut pending = vec![first];
+                    while let Some(Some(Ok((next, _)))) = meshes.next().now_or_never() {
+                        pending.push(next);
+                    }
+                    for mesh in pending {
+                        match ros::pose(&mesh, b.topology_id, &b.surface) {
+                            Ok(pose) => late += newest.replace((mesh, pose)).is_some() as usize,
+                            Err(e) => node.warn(format!("skipped a mesh: {e:#}")),
+                        }
+                    }
+                    let Some((mesh, pose)) = newest else { continue };
+                    let subject = subject(&pose, renderer.stage.ground_height, &mut b.size);
+                    let cameras: Vec<_> = views.iter().map(|v| v.spec.camera(&subject)).collect();
+                    let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
+                    let stamp = mesh.header.stamp.clone();
+                    let mut transforms = Vec::new();
+                    for ((view, camera), frame) in views.iter().zip(&cameras).zip(&frames) {
+                        let header = Header { stamp: stamp.clone(), frame_id: ros::optical_frame(&prefix, camera) };
+                        view.image.async_publish(ros::image(frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
+                        view.info.async_publish(ros::camera_info(camera, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish camera_info: {e:?}"))?;
+                        if let (Some(out), Some(format)) = (&view.compressed, compression) {
+                            let message = tokio::task::block_in_place(|| ros::compressed(frame, header.clone(), format))?;
+                            out.async_publish(message).await.map_err(|e| anyhow::anyhow!("cannot publish a compressed image: {e:?}"))?;
+                        }
+                        if let Some(gif) = &view.gif {
+                            gif.push(to_image(frame))?;
+                        }
+                        transforms.push(ros::camera_transform(camera, Header { stamp: stamp.clone(), frame_id: mesh.header.frame_id.clone() }, header.frame_id));
+                    }
+                    tf_out.async_publish(TFMessage { transforms }).await.map_err(|e| anyhow::anyhow!("cannot publish /tf: {e:?}"))?;
+                    if let Some(sheet) = sheet.as_mut() {
+                        sheet.add(&frames);
+                    }
+                    rendered += 1;
+                }
+                Some(Err(e)) => node.warn(format!("dropped an unreadable mesh: {e:?}")),
+                None => {}
+            },
+        }
+    }
+    if let Some(dir) = &output {
+        for view in views {
+            if let Some(gif) = view.gif {
+                let count = gif.finish()?;
+                node.info(format!("wrote {} ({count} frames)", dir.join(format!("{}.gif", view.spec.name)).display()));
+            }
+        }
+        if let Some(sheet) = sheet.filter(|s| !s.is_empty()) {
+            let path = dir.join("contact_sheet.png");
+            sheet.image().save(&path).with_context(|| format!("cannot write {}", path.display()))?;
+            node.info(format!("wrote {}", path.display()));
+        }
+    }
+    node.info(format!("rendered {rendered} frames; {late} meshes arrived while a frame was rendering and were not drawn"));
+    Ok(())
+}
