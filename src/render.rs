@@ -21,7 +21,9 @@ pub fn walking_avatar(count: usize) -> Result<(Surface, Vec<Pose>)> {
     let skeleton = Skeleton::humanact12();
     let clips = a2v_motion_generator::data::synthetic::generate(a2v_motion_generator::data::synthetic::DEFAULT_SEED);
     let walk = clips.iter().find(|c| c.name.contains("walk")).expect("a synthetic walk").frames.clone();
-    let frames: Vec<_> = walk.iter().cycle().take(count.max(1)).cloned().collect();
+    // Facing the front camera (+x) at the first frame, as generated motions do.
+    let turn = skeleton.facing_turn(&walk[0]);
+    let frames: Vec<Vec<_>> = walk.iter().cycle().take(count.max(1)).map(|f| f.iter().map(|p| turn * p).collect()).collect();
     let mut deformer = Deformer::new(&avatar.body, Method::Lbs, DEFAULT_TARGET_WEIGHT)?;
     let header = Header { frame_id: "world".into(), ..Default::default() };
     let topology = avatar_ros::topology(&avatar.body, avatar.texture.as_ref(), 1, header.clone());

@@ -89,9 +89,12 @@ fn deforms_the_bundled_avatar_by_the_generators_stream_and_skips_bad_joint_state
     }
 
     // Rate-limited to 0.5 Hz of stream time: at the stream's 20 Hz they would be 50 ms apart.
-    assert_eq!(markers.len(), 2);
-    let apart = stamp(&markers[1]) - stamp(&markers[0]);
-    assert!((2_000_000_000..2_100_000_000).contains(&apart), "markers {apart} ns apart at 0.5 Hz");
+    // (The subscriber stops after two, or after the batch that brought the second.)
+    assert!(markers.len() >= 2);
+    for pair in markers.windows(2) {
+        let apart = stamp(&pair[1]) - stamp(&pair[0]);
+        assert!((2_000_000_000..2_100_000_000).contains(&apart), "markers {apart} ns apart at 0.5 Hz");
+    }
     assert_eq!(markers[0]["type"], 11, "TRIANGLE_LIST");
     assert_eq!(markers[0]["points"]["len"].as_u64(), markers[0]["colors"]["len"].as_u64());
 

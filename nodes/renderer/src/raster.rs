@@ -80,12 +80,19 @@ impl Visibility {
     /// Starts a frame: the ground plane where `ground` (its inverse depth as a plane
     /// a·x + b·y + c in screen space) is above `far`, else the sky.
     pub fn clear(&mut self, ground: Option<[f32; 3]>, far: f32) {
+        let Some(g) = ground else {
+            self.inverse_depth.fill(0.0);
+            self.id.fill(SKY);
+            return;
+        };
         for y in 0..self.height {
-            for x in 0..self.width {
-                for (s, o) in SAMPLES.iter().enumerate() {
-                    let i = (y * self.width + x) * 4 + s;
-                    let g = ground.map_or(0.0, |g| g[0] * (x as f32 + o[0]) + g[1] * (y as f32 + o[1]) + g[2]);
-                    (self.inverse_depth[i], self.id[i]) = if g > far { (g, GROUND) } else { (0.0, SKY) };
+            let row = y * self.width * 4;
+            for (s, o) in SAMPLES.iter().enumerate() {
+                let start = g[1] * (y as f32 + o[1]) + g[2] + g[0] * o[0];
+                for x in 0..self.width {
+                    let i = row + x * 4 + s;
+                    let v = start + g[0] * x as f32;
+                    (self.inverse_depth[i], self.id[i]) = if v > far { (v, GROUND) } else { (0.0, SKY) };
                 }
             }
         }

@@ -75,7 +75,9 @@ impl Renderer {
             }
         }
         let mut views = std::mem::take(&mut self.views);
-        let shared = Shared { renderer: &*self, surface, pose, subject };
+        let l = &self.lights;
+        let cones = (l.spot_outer_degrees.to_radians().cos() as f32, l.spot_inner_degrees.to_radians().cos() as f32);
+        let shared = Shared { renderer: &*self, surface, pose, subject, cones };
         let mut frames: Vec<Option<Frame>> = (0..cameras.len()).map(|_| None).collect();
         let per_thread = cameras.len().div_ceil(self.threads.min(cameras.len().max(1)));
         std::thread::scope(|s| {
@@ -103,7 +105,6 @@ struct GroundLight {
     ambient: [f32; 3],
     sun: [f32; 3],
     spot_eye: Point3<f64>,
-    cones: (f32, f32),
 }
 
 struct Shared<'a> {
@@ -111,6 +112,8 @@ struct Shared<'a> {
     surface: &'a Surface,
     pose: &'a Pose,
     subject: &'a Subject,
+    /// Cosines of the spot's outer and inner cone.
+    cones: (f32, f32),
 }
 
 /// What a point of the scene looks like: where it is and how it reflects.
@@ -163,6 +166,9 @@ impl Shared<'_> {
         let world_ray = |x: f32, y: f32| origin + along_x * x as f64 + along_y * y as f64;
         let ground_light = self.ground_light();
         for y in 0..k.height {
+            // The sky by the elevation at the row's centre: a gradient needs no more.
+            let centre = world_ray(k.cx as f32, y as f32 + 0.5);
+            let sky = self.renderer.stage.sky((centre.z / centre.norm()) as f32);
             for x in 0..k.width {
                 let base = (y * k.width + x) * 4;
                 let ids = &vis.id[base..base + 4];
@@ -182,10 +188,7 @@ impl Shared<'_> {
                     }
                     let (px, py) = if count == 4 { (x as f32 + 0.5, y as f32 + 0.5) } else { (x as f32 + SAMPLES[s][0], y as f32 + SAMPLES[s][1]) };
                     let c = match id {
-                        SKY => {
-                            let dir = world_ray(px, py);
-                            self.renderer.stage.sky((dir.z / dir.norm()) as f32)
-                        }
+                        SKY => sky,
                         GROUND => {
                             let dir = world_ray(px, py);
                             self.ground_colour(&ground_light, eye + dir * ((ground - eye.z) / dir.z))
@@ -214,13 +217,7 @@ impl Shared<'_> {
     fn ground_light(&self) -> GroundLight {
         let l = &self.renderer.lights;
         let sun = (-l.sun_direction.z).max(0.0) as f32;
-        GroundLight { ambient: l.sky_ambient, sun: l.sun_colour.map(|c| c * sun), spot_eye: self.renderer.spot_eye(self.subject), cones: self.cones() }
-    }
-
-    /// Cosines of the spot's outer and inner cone.
-    fn cones(&self) -> (f32, f32) {
-        let l = &self.renderer.lights;
-        (l.spot_outer_degrees.to_radians().cos() as f32, l.spot_inner_degrees.to_radians().cos() as f32)
+        GroundLight { ambient: l.sky_ambient, sun: l.sun_colour.map(|c| c * sun), spot_eye: self.renderer.spot_eye(self.subject) }
     }
 
     /// [`Self::shade`] for the ground: no highlight, a vertical normal.
@@ -235,7 +232,7 @@ impl Shared<'_> {
         }
         let to_spot = g.spot_eye - position;
         let cos = (to_spot.z / to_spot.norm()) as f32;
-        let cone = smoothstep(g.cones, cos);
+        let cone = smoothstep(self.cones, cos);
         if cone > 0.0 {
             let lit = cone * cos * if r.lights.shadows { r.spot.light_at(&position, &up) } else { 1.0 };
             (0..3).for_each(|k| light[k] += r.lights.spot_colour[k] * lit);
@@ -303,7 +300,7 @@ impl Shared<'_> {
         add(-lights.sun_direction, lights.sun_colour, 1.0, Some(&self.renderer.sun));
         let to_spot = (self.renderer.spot_eye(self.subject) - m.position).normalize();
         // The spot points straight down.
-        add(to_spot, lights.spot_colour, smoothstep(self.cones(), to_spot.z as f32), Some(&self.renderer.spot));
+        add(to_spot, lights.spot_colour, smoothstep(self.cones, to_spot.z as f32), Some(&self.renderer.spot));
         std::array::from_fn(|k| m.albedo[k] * diffuse[k] + specular[k])
     }
 }

@@ -91,9 +91,9 @@ impl Default for Lights {
     fn default() -> Self {
         Lights {
             sun_direction: Vector3::new(-0.35, 0.45, -1.0).normalize(),
-            sun_colour: [1.6, 1.55, 1.45],
+            sun_colour: [1.25, 1.2, 1.12],
             spot_height: 3.2,
-            spot_colour: [1.4, 1.4, 1.35],
+            spot_colour: [0.75, 0.75, 0.72],
             spot_inner_degrees: 22.0,
             spot_outer_degrees: 32.0,
             sky_ambient: [0.22, 0.25, 0.30],
@@ -128,7 +128,13 @@ impl Default for Stage {
 
 impl Stage {
     pub fn ground_albedo(&self, x: f64, y: f64) -> [f32; 3] {
-        let (i, j) = ((x / self.tile_size).floor() as i64, (y / self.tile_size).floor() as i64);
+        // Rounding towards zero, then down for negatives: f64::floor is a libm call on
+        // baseline x86-64.
+        let floor = |v: f64| {
+            let i = v as i64;
+            i - ((i as f64) > v) as i64
+        };
+        let (i, j) = (floor(x / self.tile_size), floor(y / self.tile_size));
         self.tiles[(i + j).rem_euclid(2) as usize]
     }
 

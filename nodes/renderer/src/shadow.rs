@@ -91,7 +91,12 @@ impl ShadowMap {
         if depth <= 0.0 {
             return 1.0;
         }
-        let (bx, by) = ((x - 1.5).floor(), (y - 1.5).floor());
+        // Down to the integer below (f64::floor is a libm call on baseline x86-64).
+        let floor = |v: f64| {
+            let i = v as i64 as f64;
+            i - (i > v) as i64 as f64
+        };
+        let (bx, by) = (floor(x - 1.5), floor(y - 1.5));
         let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
         if bx + 4.0 <= x0 || bx >= x1 || by + 4.0 <= y0 || by >= y1 {
             return 1.0;
