@@ -1,23 +1,58 @@
 # The demo graph, on embedded defaults: `a2v launch launch_configs/demo.launch.yaml`.
 #
-# One motion generator per HumanAct12 action (the shipped GLMI-M, built into the binary) streams
-# joint states, tf and URDFs side by side; the recorder writes every topic of the graph, /rosout
-# included, into a new rosbag2 MCAP bag. The avatar and renderer join in issues 4 and 5.
+# action → motion → video, as the paper's pipeline: the motion generator (the shipped GLMI-M)
+# plays each action of `actions` in turn, one clip each, blending into the next; the avatar
+# (the bundled one, built from assets/avatar/person.png) follows it as rigidly as possible;
+# the renderer draws it from the paper's four cameras with a spot and a directional light and
+# their shadows; the recorder writes every topic into a rosbag2 MCAP bag. The generator waits
+# for each frame's images before the next (pace), so nothing is dropped however slow the
+# render, and the graph stops when the clips end, leaving under `out`:
+#   bag/              the rosbag2 bag (joint states, tf, meshes, images, camera infos, logs)
+#   videos/*.gif      one animated GIF per view, and videos/contact_sheet.png
+#
+#   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256
 launch:
-- arg: {name: output, default: out/demo_bag, description: "bag folder to record into; must not exist"}
-- arg: {name: duration, default: "10.0", description: "seconds to record"}
-- arg: {name: seed, default: "0", description: "seed of each generator's first clip"}
+- arg: {name: out, default: out/demo, description: "folder for the bag and the videos; its bag/ must not exist"}
+- arg: {name: actions, default: "walk,jump,boxing", description: "actions to play in turn, comma-separated"}
+- arg: {name: length, default: "60", description: "frames per action (20 per second)"}
+- arg: {name: seed, default: "0", description: "seed of the first clip"}
+- arg: {name: size, default: "512", description: "width and height of each view, in pixels"}
+- arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
+- arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
+- arg: {name: marker_rate, default: "1.0", description: "RViz markers of the whole mesh per second of motion (0: none)"}
 
-- include:
-    file: motion_generators.launch.yaml
-    arg:
+- node:
+    pkg: a2v
+    exec: motion_generator
+    on_exit: shutdown
+    param:
+    - {name: action, value: $(var actions)}
+    - {name: length, value: $(var length)}
     - {name: seed, value: $(var seed)}
+    - {name: loop, value: false}
+    - {name: pace, value: /camera/front/camera_info}
+    # The avatar and the recorder.
+    - {name: pace_subscribers, value: 2}
+
+- node:
+    pkg: a2v
+    exec: avatar
+    param:
+    - {name: avatar, value: $(var avatar)}
+    - {name: marker_rate, value: $(var marker_rate)}
+
+- node:
+    pkg: a2v
+    exec: renderer
+    param:
+    - {name: size, value: $(var size)}
+    - {name: compression, value: $(var compression)}
+    - {name: output, value: $(var out)/videos}
 
 - node:
     pkg: a2v
     exec: recorder
     name: recorder
     param:
-    - {name: output, value: $(var output)}
+    - {name: output, value: $(var out)/bag}
     - {name: topics, value: []}
-    - {name: duration, value: $(var duration)}

@@ -1,6 +1,8 @@
 //! Whole-graph tests of the launcher: the replay launch file plays the sample bag through the
-//! player and records it, in one process and as one process per node; the demo graph records
-//! every action's generator; SIGINT shuts the graph down cleanly, leaving a finished bag.
+//! player and records it, in one process and as one process per node; the demo graph, action to
+//! video, records every frame of every topic, in one process and as processes; the skeletons
+//! graph records every action's generator; SIGINT shuts the graph down cleanly, leaving a
+//! finished bag.
 
 mod common;
 
@@ -58,11 +60,11 @@ fn replay_graph_as_processes_records_what_it_plays() {
 }
 
 #[test]
-fn demo_graph_records_a_stream_of_every_action() {
-    let out_bag = scratch_dir("demo").join("demo_bag");
+fn skeletons_graph_records_a_stream_of_every_action() {
+    let out_bag = scratch_dir("skeletons").join("bag");
     let run = a2v(56)
         .args(["--threads", "1", "launch"])
-        .arg(repo("launch_configs/demo.launch.yaml"))
+        .arg(repo("launch_configs/skeletons.launch.yaml"))
         .args([format!("output:={}", out_bag.display()), "duration:=5.0".into()])
         .output()
         .unwrap();
@@ -78,6 +80,113 @@ fn demo_graph_records_a_stream_of_every_action() {
     let tf = values_on(&recorded, "/tf");
     let frames: std::collections::BTreeSet<&str> = tf.iter().flat_map(|m| m["transforms"].as_array().unwrap()).map(|t| t["child_frame_id"].as_str().unwrap()).collect();
     assert!(frames.contains("walk/base_link") && frames.contains("throw/left_knee_x_link"), "tf frames are prefixed per action");
+}
+
+const VIEWS: [&str; 4] = ["front", "left", "back", "right"];
+
+/// The demo graph for two actions of `length` frames, small views of the untextured template
+/// (one skin colour, which the checks can tell from sky and ground); returns the output folder.
+fn run_demo(domain: u16, length: usize, extra: &[&str]) -> PathBuf {
+    let out = scratch_dir("demo").join("out");
+    let args = [format!("out:={}", out.display()), "actions:=walk,jump".into(), format!("length:={length}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into()];
+    let run = a2v(domain).args(["--threads", "1", "launch"]).args(extra).arg(repo("launch_configs/demo.launch.yaml")).args(args).output().unwrap();
+    assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
+    out
+}
+
+fn stamp_of(m: &serde_json::Value) -> (i64, i64) {
+    (m["header"]["stamp"]["sec"].as_i64().unwrap(), m["header"]["stamp"]["nanosec"].as_i64().unwrap())
+}
+
+#[test]
+fn demo_graph_records_every_frame_from_action_to_images() {
+    let n = 12;
+    let out = run_demo(58, n, &[]);
+    let recorded = read_with_peers(&out.join("bag"));
+    let joints = values_on(&recorded, "/joint_states");
+    assert_eq!(joints.len(), 2 * n, "two clips of {n} frames");
+    let clips = values_on(&recorded, "/clip_info");
+    assert_eq!(clips.iter().map(|c| c["action"].as_str().unwrap()).collect::<Vec<_>>(), ["walk", "jump"]);
+    let meshes = values_on(&recorded, "/avatar/mesh");
+    assert_eq!(meshes.len(), 2 * n, "a mesh per joint state");
+    let stamps: Vec<(i64, i64)> = joints.iter().map(stamp_of).collect();
+    assert_eq!(meshes.iter().map(stamp_of).collect::<Vec<_>>(), stamps, "meshes stamped like the joint states, in order");
+    let tf: Vec<serde_json::Value> = values_on(&recorded, "/tf").iter().flat_map(|m| m["transforms"].as_array().unwrap().clone()).collect();
+    for view in VIEWS {
+        let images = values_on(&recorded, &format!("/camera/{view}/image_raw"));
+        let infos = values_on(&recorded, &format!("/camera/{view}/camera_info"));
+        // Every frame, every view, stamped alike: the views line up in the bag.
+        assert_eq!(images.iter().map(stamp_of).collect::<Vec<_>>(), stamps, "/camera/{view}/image_raw");
+        assert_eq!(infos.iter().map(stamp_of).collect::<Vec<_>>(), stamps, "/camera/{view}/camera_info");
+        for (frame, (image, info)) in images.iter().zip(&infos).enumerate().step_by(5) {
+            body_where_the_mesh_projects(view, image, info, &meshes[frame], &tf);
+        }
+    }
+    // The videos and the contact sheet (every 6th frame × 4 views).
+    use image::AnimationDecoder as _;
+    for view in VIEWS {
+        let gif = std::fs::File::open(out.join(format!("videos/{view}.gif"))).unwrap();
+        let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(gif)).unwrap().into_frames().collect_frames().unwrap();
+        assert_eq!(frames.len(), 2 * n, "{view}.gif");
+    }
+    let sheet = image::open(out.join("videos/contact_sheet.png")).unwrap();
+    assert_eq!((sheet.width(), sheet.height()), (160 * (2 * n as u32).div_ceil(6), 4 * 160));
+}
+
+/// Skin-coloured pixels (the template's one colour) where the
+/// mesh projects through the camera's K and its optical frame on /tf, and nowhere else.
+fn body_where_the_mesh_projects(view: &str, image: &serde_json::Value, info: &serde_json::Value, mesh: &serde_json::Value, tf: &[serde_json::Value]) {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let (w, h) = (image["width"].as_u64().unwrap() as usize, image["height"].as_u64().unwrap() as usize);
+    let k: Vec<f64> = info["k"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let frame = format!("{view}_optical_frame");
+    let camera = tf.iter().find(|t| t["child_frame_id"] == frame.as_str() && stamp_of(t) == stamp_of(image)).unwrap_or_else(|| panic!("no {frame} on /tf at the image's stamp"));
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let (t, q) = (&camera["transform"]["translation"], &camera["transform"]["rotation"]);
+    let rotation = UnitQuaternion::from_quaternion(Quaternion::new(f(&q["w"]), f(&q["x"]), f(&q["y"]), f(&q["z"])));
+    let origin = Vector3::new(f(&t["x"]), f(&t["y"]), f(&t["z"]));
+    let positions: Vec<f64> = mesh["positions"].as_array().unwrap().iter().map(f).collect();
+    let mut projected = vec![false; w * h];
+    for p in positions.chunks_exact(3) {
+        let c = rotation.inverse() * (Vector3::new(p[0], p[1], p[2]) - origin);
+        assert!(c.z > 0.3, "{view}: a vertex behind the camera");
+        let (u, v) = (k[0] * c.x / c.z + k[2], k[4] * c.y / c.z + k[5]);
+        assert!(u >= 0.0 && v >= 0.0 && u < w as f64 && v < h as f64, "{view}: the body leaves the frame at ({u:.1}, {v:.1})");
+        // The vertex's pixel and its neighbours (vertices lie up to a pixel apart).
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                let (x, y) = (u as i64 + dx, v as i64 + dy);
+                if (0..w as i64).contains(&x) && (0..h as i64).contains(&y) {
+                    projected[y as usize * w + x as usize] = true;
+                }
+            }
+        }
+    }
+    let data: Vec<u8> = image["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u8).collect();
+    // Warm against the grey ground (red over blue at most 1.1 there, under the warm sun) and
+    // the blue sky, lit or in shadow.
+    let skin: Vec<usize> = (0..w * h).filter(|&i| { let [r, g, b] = [0, 1, 2].map(|k| data[3 * i + k] as f64); r > 30.0 && r > g && r > 1.22 * b }).collect();
+    let outside = skin.iter().filter(|&&i| !projected[i]).count();
+    let covered = projected.iter().filter(|&&p| p).count();
+    // (The projection is dilated by a pixel, and the side in shadow is too dark to tell.)
+    assert!(skin.len() * 4 > covered, "{view}: {} skin pixels where {covered} pixels hold the mesh", skin.len());
+    assert!(outside * 50 <= skin.len(), "{view}: {outside} of {} skin pixels away from the mesh", skin.len());
+    let rows = |pixels: &mut dyn Iterator<Item = usize>| pixels.fold((h, 0), |(lo, hi), i| (lo.min(i / w), hi.max(i / w)));
+    let (mesh_top, mesh_bottom) = rows(&mut (0..w * h).filter(|&i| projected[i]));
+    let (skin_top, skin_bottom) = rows(&mut skin.iter().copied());
+    assert!((skin_bottom - skin_top) * 10 >= (mesh_bottom - mesh_top) * 8, "{view}: skin rows {skin_top}..{skin_bottom}, mesh rows {mesh_top}..{mesh_bottom}");
+}
+
+#[test]
+fn demo_graph_as_processes_records_every_frame_too() {
+    let n = 8;
+    let out = run_demo(59, n, &["--processes"]);
+    let recorded = read_with_peers(&out.join("bag"));
+    let stamps: Vec<(i64, i64)> = values_on(&recorded, "/joint_states").iter().map(stamp_of).collect();
+    assert_eq!(stamps.len(), 2 * n);
+    for topic in ["/avatar/mesh", "/camera/front/image_raw", "/camera/left/image_raw", "/camera/back/camera_info", "/camera/right/image_raw"] {
+        assert_eq!(values_on(&recorded, topic).iter().map(stamp_of).collect::<Vec<_>>(), stamps, "{topic}");
+    }
 }
 
 #[test]

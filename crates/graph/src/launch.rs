@@ -30,6 +30,9 @@ pub struct LaunchNode {
     pub args: NodeArgs,
     pub respawn: bool,
     pub respawn_delay: Duration,
+    /// `on_exit: shutdown`: when this node ends, the whole launch stops (as launch_ros's
+    /// Node(on_exit=Shutdown())).
+    pub shutdown_on_exit: bool,
 }
 
 #[derive(Deserialize)]
@@ -75,6 +78,7 @@ struct NodeEntity {
     remap: Vec<RemapEntity>,
     respawn: Option<serde_yaml::Value>,
     respawn_delay: Option<f64>,
+    on_exit: Option<String>,
     #[serde(default)]
     output: Option<String>,
     #[serde(default)]
@@ -179,6 +183,11 @@ fn load_into(path: &Path, given: &BTreeMap<String, String>, out: &mut Vec<Launch
                     Some("true") | Some("True") => true,
                     Some(other) => bail!("{}: respawn must be true or false, got {other:?}", here("respawn")),
                 };
+                let shutdown_on_exit = match n.on_exit.as_deref().map(sub).transpose()?.as_deref() {
+                    None => false,
+                    Some("shutdown") => true,
+                    Some(other) => bail!("{}: on_exit {other:?}: only shutdown is supported", here("on_exit")),
+                };
                 // `output` (screen/log) and `args` (extra command-line arguments) are accepted for
                 // compatibility with ros2 launch files; a2v nodes log to stderr and take none.
                 let _ = (n.output, n.args);
@@ -188,6 +197,7 @@ fn load_into(path: &Path, given: &BTreeMap<String, String>, out: &mut Vec<Launch
                     args,
                     respawn,
                     respawn_delay: Duration::from_secs_f64(n.respawn_delay.unwrap_or(1.0).max(0.0)),
+                    shutdown_on_exit,
                 });
             }
         }
@@ -257,6 +267,10 @@ pub async fn run_in_process(discovery: &crate::Discovery, kinds: &[NodeKind], no
                     eprintln!("[ERROR] [launch]: node {name} failed: {e:#}");
                 }
                 if !launched.respawn || shutdown.is_triggered() {
+                    if launched.shutdown_on_exit {
+                        eprintln!("[INFO] [launch]: {name} ended; shutting the launch down (on_exit: shutdown)");
+                        shutdown.trigger();
+                    }
                     return result.with_context(|| format!("node {name}"));
                 }
                 eprintln!("[INFO] [launch]: respawning {name} in {:?}", launched.respawn_delay);
@@ -297,6 +311,10 @@ pub async fn run_as_processes(exe: &Path, kinds: &[NodeKind], nodes: Vec<LaunchN
                 Some(status) => {
                     if !status.success() {
                         failed.push(format!("{} ({status})", launched.exec));
+                    }
+                    if launched.shutdown_on_exit && !shutdown.is_triggered() {
+                        eprintln!("[INFO] [launch]: {} ended; shutting the launch down (on_exit: shutdown)", launched.exec);
+                        shutdown.trigger();
                     }
                     *child = None;
                 }
@@ -396,7 +414,7 @@ mod tests {
     #[test]
     fn reads_nodes_args_includes_and_substitutions() {
         let dir = tmp("ok");
-        write(&dir, "inner.launch.yaml", "launch:\n- arg: {name: ns}\n- node:\n    pkg: a2v\n    exec: player\n    namespace: $(var ns)\n    param:\n    - {name: rate, value: 2}\n");
+        write(&dir, "inner.launch.yaml", "launch:\n- arg: {name: ns}\n- node:\n    pkg: a2v\n    exec: player\n    namespace: $(var ns)\n    param:\n    - {name: rate, value: 2}\n    on_exit: shutdown\n");
         let main = write(
             &dir,
             "main.launch.yaml",
@@ -411,6 +429,7 @@ mod tests {
         assert_eq!(nodes[0].args.params[2], ("topics".into(), P::StringArray(vec!["/a".into(), "/b".into()])));
         assert_eq!(nodes[0].args.remaps, [("x".to_string(), "/y".to_string())]);
         assert_eq!((nodes[1].exec.as_str(), nodes[1].args.namespace.as_str()), ("player", "/walk"));
+        assert!(nodes[1].shutdown_on_exit && !nodes[0].shutdown_on_exit);
     }
 
     #[test]
@@ -422,6 +441,9 @@ mod tests {
         let f = write(&dir, "var.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: $(var nope)\n");
         let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
         assert!(e.contains("line 4") && e.contains("$(var nope)"), "{e}");
+        let f = write(&dir, "exit.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    on_exit: restart\n");
+        let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
+        assert!(e.contains("on_exit \"restart\"") && e.contains("line 5"), "{e}");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use a2v_graph::{qos, Node, ParamSpec, Publisher};
 use a2v_kinematics::urdf;
 use a2v_msgs::action2video_msgs::{ActionCommand, MotionClipInfo};
 use a2v_msgs::builtin_interfaces::Time;
-use a2v_msgs::sensor_msgs::JointState;
+use a2v_msgs::sensor_msgs::{CameraInfo, JointState};
 use a2v_msgs::std_msgs;
 use a2v_msgs::tf2_msgs::TFMessage;
 use anyhow::{Context as _, Result};
@@ -21,10 +21,10 @@ use crate::train;
 
 pub fn params() -> Vec<ParamSpec> {
     vec![
-        ParamSpec::new("action", "walk", "action to stream: a name of the model's label set (a coarse model also takes fine names)"),
+        ParamSpec::new("action", "walk", "action to stream: a name of the model's label set (a coarse model also takes fine names); a comma-separated list plays them in turn, each clip blending into the next"),
         ParamSpec::new("seed", 0i64, "random seed of the first clip; looping clips take the next seeds"),
         ParamSpec::new("length", 60i64, "frames per clip"),
-        ParamSpec::new("loop", true, "start a new clip (next seed) when one ends, from where it ended"),
+        ParamSpec::new("loop", true, "start a new clip (next seed) when one ends, from where it ended; false: the node ends after the last clip"),
         ParamSpec::new("rate", 20.0, "frames per second (the training data's rate is 20)"),
         ParamSpec::new("bone_scale", 1.0, "multiplies every bone length (body scale)"),
         ParamSpec::new("model", "", "checkpoint folder of `a2v train`; empty uses the GLMI-M built into this binary"),
@@ -32,6 +32,9 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("world_frame", "world", "fixed frame the skeleton's root moves in"),
         ParamSpec::new("origin_x", 0.0, "x (m) in world_frame where the motion starts, to stand several skeletons side by side"),
         ParamSpec::new("origin_y", 0.0, "y (m) in world_frame where the motion starts"),
+        ParamSpec::new("pace", "", "a sensor_msgs/CameraInfo topic stamped per frame downstream (a renderer's camera_info): each frame waits for the last one's, so that a slower graph loses none; stamps stay on the rate's grid. Empty: real time"),
+        ParamSpec::new("pace_subscribers", 1i64, "with pace: joint_states readers to wait for before the first frame (the avatar, a recorder)"),
+        ParamSpec::new("linger", 1.0, "seconds to stay after the last clip (loop false), so that what is downstream finishes"),
     ]
 }
 
@@ -53,8 +56,14 @@ pub async fn run(mut node: Node) -> Result<()> {
     let rate = p.f64("rate");
     anyhow::ensure!(rate.is_finite() && rate > 0.0 && rate <= 1000.0, "rate {rate} must be in (0, 1000] frames per second");
     let positive = |name: &str| usize::try_from(p.i64(name)).ok().filter(|&v| v > 0).with_context(|| format!("{name} must be positive, not {}", p.i64(name)));
-    let spec = ClipSpec { action: p.str("action").to_owned(), seed: p.i64("seed") as u64, length: positive("length")?, bone_scale: p.f64("bone_scale") };
-    let mut stream = MotionStream::new(model, options.label_set(), spec, p.bool("loop")).map_err(anyhow::Error::msg)?;
+    let mut plan: std::collections::VecDeque<String> = p.str("action").split(',').map(|a| a.trim().to_owned()).filter(|a| !a.is_empty()).collect();
+    let labels = options.label_set();
+    for action in &plan {
+        labels.index_of(action).map_err(anyhow::Error::msg).with_context(|| format!("action list {:?}", p.str("action")))?;
+    }
+    let first = plan.pop_front().context("the action parameter names no action")?;
+    let spec = ClipSpec { action: first, seed: p.i64("seed") as u64, length: positive("length")?, bone_scale: p.f64("bone_scale") };
+    let mut stream = MotionStream::new(model, labels, spec, p.bool("loop") && plan.is_empty()).map_err(anyhow::Error::msg)?;
     let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
     let mut frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
     let mut grounded = false;
@@ -67,6 +76,11 @@ pub async fn run(mut node: Node) -> Result<()> {
     };
     let commands = node.subscription::<ActionCommand>("a2v/command", qos::reliable())?;
     let mut commands = std::pin::pin!(commands.async_stream());
+    let mut pace = match p.str("pace") {
+        "" => None,
+        topic => Some(Pace::new(&mut node, topic, &out, usize::try_from(p.i64("pace_subscribers")).unwrap_or(0)).await?),
+    };
+    let looped = p.bool("loop");
     node.info(format!("streaming '{}' at {rate} Hz from {model_name}; valid actions: {}", stream.clip().spec.action, stream.labels().names().join(", ")));
 
     let period = Duration::from_secs_f64(1.0 / rate);
@@ -74,6 +88,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     ticks.set_missed_tick_behavior(MissedTickBehavior::Skip);
     let (start, start_stamp) = (tokio::time::Instant::now(), node.now());
     let mut body: Option<Vec<f64>> = None;
+    let mut sent = 0i64;
     let shutdown = node.shutdown().clone();
     loop {
         tokio::select! {
@@ -88,9 +103,26 @@ pub async fn run(mut node: Node) -> Result<()> {
             },
             tick = ticks.tick() => {
                 // Stamps sit on the frame grid, so every message of a frame shares one stamp.
-                let n = ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64;
+                let n = if pace.is_some() { sent } else { ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64 };
+                sent += 1;
                 let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
-                let Some(frame) = stream.next_frame() else { continue };
+                if stream.clip_finished() {
+                    if let Some(action) = plan.pop_front() {
+                        if plan.is_empty() && looped {
+                            stream.set_looped(true);
+                        }
+                        let clip = stream.change(Change::Switch { action, length: None }).map_err(anyhow::Error::msg)?;
+                        node.info(format!("switching to '{}' (clip {})", clip.spec.action, clip.id));
+                    }
+                }
+                let Some(frame) = stream.next_frame() else {
+                    if !looped {
+                        node.info(format!("the clips have ended; stopping in {} s", p.f64("linger")));
+                        tokio::select! { _ = tokio::time::sleep(Duration::from_secs_f64(p.f64("linger").max(0.0))) => {}, _ = shutdown.requested() => {} }
+                        break;
+                    }
+                    continue;
+                };
                 // Stand the stream's first pose on z = 0 (its lowest joint), so the skeleton walks
                 // on RViz's grid and bodies posed from it on the ground; then keep it there
                 // against the model's vertical root drift (GLMI integrates the root's velocity).
@@ -100,10 +132,58 @@ pub async fn run(mut node: Node) -> Result<()> {
                 let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &model_name, &stamp);
                 out.send(messages).await?;
                 body = new_body.or(body);
+                if let Some(pace) = pace.as_mut() {
+                    if !pace.wait_for(&stamp, &shutdown).await {
+                        node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, stamp.sec, stamp.nanosec, pace.timeout));
+                    }
+                    // The next frame right away: the grid's stamps, not the wall clock.
+                    ticks.reset_immediately();
+                }
             }
         }
     }
     Ok(())
+}
+
+/// Offline pacing: frame by frame, as fast as the slowest node downstream.
+struct Pace {
+    topic: String,
+    done: a2v_graph::Subscription<CameraInfo>,
+    timeout: Duration,
+    first: bool,
+}
+
+impl Pace {
+    async fn new(node: &mut Node, topic: &str, out: &Outputs, subscribers: usize) -> Result<Self> {
+        let done = node.subscription::<CameraInfo>(topic, qos::reliable())?;
+        // A volatile reader only gets what is sent after it matched: wait for the readers of
+        // the joint states (bounded: a graph without them should still run).
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+        while out.joints.get_subscription_count(node.ros()) < subscribers && tokio::time::Instant::now() < deadline {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        Ok(Pace { topic: node.resolve(topic), done, timeout: Duration::from_secs(5), first: true })
+    }
+
+    /// Waits for the message stamped `stamp` (or later); false on timeout. The first frame
+    /// may wait longer: downstream nodes load their assets.
+    async fn wait_for(&mut self, stamp: &Time, shutdown: &a2v_graph::Shutdown) -> bool {
+        let limit = if std::mem::take(&mut self.first) { Duration::from_secs(60) } else { self.timeout };
+        let wanted = stamp.as_nanos();
+        let mut done = std::pin::pin!(self.done.async_stream());
+        let heard = async {
+            while let Some(info) = done.next().await {
+                if info.is_ok_and(|(info, _)| info.header.stamp.as_nanos() >= wanted) {
+                    return true;
+                }
+            }
+            false
+        };
+        tokio::select! {
+            heard = tokio::time::timeout(limit, heard) => heard.unwrap_or(false),
+            _ = shutdown.requested() => true,
+        }
+    }
 }
 
 /// What one frame sends: on a clip's first frame its announcement, and the URDF and fixed

@@ -136,6 +136,16 @@ impl MotionStream {
         Ok(&self.clip)
     }
 
+    /// Whether a clip that ends starts the next (seed + 1) from where it ended.
+    pub fn set_looped(&mut self, looped: bool) {
+        self.looped = looped;
+    }
+
+    /// Whether the current clip has given all its frames.
+    pub fn clip_finished(&self) -> bool {
+        self.index >= self.clip.spec.length
+    }
+
     /// The next pose, or None once a clip that does not loop has ended (a later change starts
     /// the stream again).
     pub fn next_frame(&mut self) -> Option<Frame> {

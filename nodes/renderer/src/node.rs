@@ -13,7 +13,7 @@ use a2v_msgs::std_msgs::Header;
 use a2v_msgs::tf2_msgs::TFMessage;
 use anyhow::{Context as _, Result};
 use futures::{FutureExt as _, StreamExt};
-use ros2_client::Publisher;
+use a2v_graph::Publisher;
 
 use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
 use crate::render::{Frame, Renderer};
