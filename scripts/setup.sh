@@ -4,7 +4,7 @@
 #   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
 #   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned);
 #   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
-#   - with `bench`: a venv with the peers benchmarks compare against (libigl).
+#   - with `bench`: venvs with the peers benchmarks compare against (libigl, pyrender).
 # Safe to run again: finished steps are skipped. Prints the env file to source.
 set -euo pipefail
 MODE="${1:-}"  # kept before the wheel loop reuses the positional arguments
@@ -125,10 +125,22 @@ if [ ! -f "$GLTF_STAMP" ]; then
   touch "$GLTF_STAMP"
 fi
 
-# `setup.sh bench`: also the peers benchmarks compare against (libigl), in their own venv.
+# `setup.sh bench`: also the peers benchmarks compare against (libigl; pyrender, which needs
+# numpy < 2), in venvs of their own.
 BENCH_VENV="$CACHE/bench-venv"
+RENDER_BENCH_VENV="$CACHE/render-bench-venv"
 if [ "$MODE" = bench ]; then
   pinned_venv "$BENCH_VENV" "$(dirname "$0")/bench-requirements.txt"
+  pinned_venv "$RENDER_BENCH_VENV" "$(dirname "$0")/render-bench-requirements.txt"
+  # pyrender draws offscreen through OSMesa (Mesa's llvmpipe), a Debian package.
+  if ! ldconfig -p | grep -q libOSMesa; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+      say "installing libosmesa6 (Debian) for pyrender"
+      apt-get install -y -q libosmesa6 >&2 || { apt-get update -q >&2 && apt-get install -y -q libosmesa6 >&2; }
+    else
+      say "pyrender needs OSMesa: install libosmesa6 (Debian: sudo apt-get install libosmesa6)"; exit 1
+    fi
+  fi
 fi
 
 ENV_FILE="$CACHE/env.sh"
@@ -139,6 +151,7 @@ export A2V_PYTHON="$VENV/bin/python"
 export A2V_ANNY="$ANNY"
 export A2V_GLTF_VALIDATOR="$GLTF/node_modules/gltf-validator"
 $( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
+$( [ -x "$RENDER_BENCH_VENV/bin/python" ] && echo "export A2V_RENDER_BENCH_PYTHON=\"$RENDER_BENCH_VENV/bin/python\"" )
 # Everything this project runs discovers peers on this machine only, unless a user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="\${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 ENV

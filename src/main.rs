@@ -119,13 +119,17 @@ enum BenchCommand {
         #[arg(long)]
         no_igl: bool,
     },
-    /// Rendering the bundled avatar from the paper's four views, with and without shadows.
+    /// Rendering the bundled avatar from the paper's four views, with and without shadows, and
+    /// beside pyrender (needs the bench venvs: `bash scripts/setup.sh bench`).
     Render {
         #[arg(long, default_value_t = 60)]
         frames: usize,
         /// Where to save the four views of one frame.
         #[arg(long, default_value = "out/bench/render_views.png")]
         picture: PathBuf,
+        /// Skip the pyrender comparison.
+        #[arg(long)]
+        no_pyrender: bool,
     },
 }
 
@@ -277,8 +281,9 @@ async fn run(cli: Cli) -> Result<()> {
                 println!("{}", tokio::task::spawn_blocking(move || avatar::bench(frames, python.as_deref())).await??);
                 Ok(())
             }
-            BenchCommand::Render { frames, picture } => {
-                print!("{}", tokio::task::spawn_blocking(move || render::bench(frames, &picture)).await??);
+            BenchCommand::Render { frames, picture, no_pyrender } => {
+                let python = (!no_pyrender).then(|| std::env::var("A2V_RENDER_BENCH_PYTHON").context("A2V_RENDER_BENCH_PYTHON is unset: run `source \"$(bash scripts/setup.sh bench)\"`, or pass --no-pyrender")).transpose()?;
+                print!("{}", tokio::task::spawn_blocking(move || render::bench(frames, &picture, python.as_deref())).await??);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {

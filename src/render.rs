@@ -40,7 +40,7 @@ fn subject(pose: &Pose) -> Subject {
     Subject { centre: [(lo.x + hi.x) as f64 / 2.0, (lo.y + hi.y) as f64 / 2.0], ground: 0.0, height: 1.75, reach: 0.45 }
 }
 
-pub fn bench(frames: usize, picture: &std::path::Path) -> Result<String> {
+pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -> Result<String> {
     let (surface, poses) = walking_avatar(frames)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut out = format!(
@@ -78,5 +78,60 @@ pub fn bench(frames: usize, picture: &std::path::Path) -> Result<String> {
     }
     sheet.image().save(picture)?;
     out += &format!("\nThe four views of one frame: {}\n", picture.display());
+    if let Some(python) = pyrender {
+        out += &beside_pyrender(python, &surface, pose)?;
+    }
+    Ok(out)
+}
+
+/// Ours and pyrender's on the same frame, views and lights, with vertex colours (pyrender's
+/// textured path needs its own material set-up), in one run.
+fn beside_pyrender(python: &str, surface: &Surface, pose: &Pose) -> Result<String> {
+    let repeats = 10;
+    let surface = Surface { texture: None, ..surface.clone() };
+    let s = subject(pose);
+    let cameras: Vec<_> = paper_views(512, 40.0).iter().map(|c| c.camera(&s)).collect();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut out = format!("\nBeside pyrender, same run: one walk frame, vertex colours, {cores} threads, mean of {repeats}:\n\n| renderer | views | shadows | ms per frame-set | frame-sets/s |\n|---|---|---|---|---|\n");
+    for (views, shadows) in [(1, false), (1, true), (4, false), (4, true)] {
+        let mut renderer = Renderer::new(Lights { shadows, ..Lights::default() }, Stage::default(), 1024, cores);
+        renderer.render(&surface, pose, &cameras[..views], &s);
+        let clock = Instant::now();
+        for _ in 0..repeats {
+            std::hint::black_box(renderer.render(&surface, pose, &cameras[..views], &s));
+        }
+        let ms = clock.elapsed().as_secs_f64() * 1e3 / repeats as f64;
+        out += &format!("| a2v (Rust), 4× MSAA | {views} × 512² | {} | {ms:.1} | {:.1} |\n", if shadows { "yes" } else { "no" }, 1e3 / ms);
+    }
+    let dir = std::env::temp_dir().join(format!("a2v-bench-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let f32s = |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
+    std::fs::write(dir.join("positions.f32"), f32s(&mut pose.positions.iter().flat_map(|p| [p.x, p.y, p.z])))?;
+    std::fs::write(dir.join("normals.f32"), f32s(&mut pose.normals.iter().flat_map(|n| [n.x, n.y, n.z])))?;
+    std::fs::write(dir.join("colours.f32"), f32s(&mut surface.colours.iter().flatten().copied()))?;
+    std::fs::write(dir.join("triangles.u32"), surface.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()).collect::<Vec<u8>>())?;
+    let lights = Lights::default();
+    let gl_cameras: Vec<serde_json::Value> = cameras
+        .iter()
+        .map(|c| {
+            // OpenGL's camera looks down -z with y up: the optical frame turned about x.
+            let pose = c.world_to_camera.inverse().to_homogeneous() * nalgebra::Matrix4::from_diagonal(&nalgebra::Vector4::new(1.0, -1.0, -1.0, 1.0));
+            let k = &c.intrinsics;
+            serde_json::json!({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "pose": (0..4).map(|r| (0..4).map(|col| pose[(r, col)]).collect::<Vec<_>>()).collect::<Vec<_>>()})
+        })
+        .collect();
+    let scene = serde_json::json!({
+        "cameras": gl_cameras,
+        "sun_direction": [lights.sun_direction.x, lights.sun_direction.y, lights.sun_direction.z],
+        "spot_position": [s.centre[0], s.centre[1], s.ground + lights.spot_height],
+        "spot": {"inner": lights.spot_inner_degrees, "outer": lights.spot_outer_degrees},
+    });
+    std::fs::write(dir.join("scene.json"), scene.to_string())?;
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/bench/pyrender_views.py");
+    let cores_text = cores.to_string();
+    let run = std::process::Command::new(python).arg(&script).arg(&dir).arg(repeats.to_string()).env("LP_NUM_THREADS", &cores_text).output()?;
+    anyhow::ensure!(run.status.success(), "{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr));
+    out += &String::from_utf8_lossy(&run.stdout);
+    let _ = std::fs::remove_dir_all(&dir);
     Ok(out)
 }
