@@ -131,7 +131,8 @@ fn beside_pyrender(python: &str, surface: &Surface, pose: &Pose) -> Result<Strin
     let cores_text = cores.to_string();
     let run = std::process::Command::new(python).arg(&script).arg(&dir).arg(repeats.to_string()).env("LP_NUM_THREADS", &cores_text).output()?;
     anyhow::ensure!(run.status.success(), "{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr));
-    out += &String::from_utf8_lossy(&run.stdout);
+    // Its table rows; PyOpenGL prints other things on the way out.
+    String::from_utf8_lossy(&run.stdout).lines().filter(|l| l.starts_with('|')).for_each(|l| out += &format!("{l}\n"));
     let _ = std::fs::remove_dir_all(&dir);
     Ok(out)
 }
