@@ -4,6 +4,8 @@
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
+use crate::scene::Pose;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Intrinsics {
     pub width: usize,
@@ -159,6 +161,23 @@ pub struct Subject {
     pub reach: f64,
 }
 
+impl Subject {
+    /// The body's vertical axis through its centroid, on the ground at `ground`; its height
+    /// and reach are taken from the first pose and kept in `size`, so that the cameras do not
+    /// zoom as it moves.
+    pub fn follow(pose: &Pose, ground: f64, size: &mut Option<(f64, f64)>) -> Subject {
+        let n = pose.positions.len().max(1) as f64;
+        let (sx, sy) = pose.positions.iter().fold((0.0, 0.0), |(x, y), p| (x + p.x as f64, y + p.y as f64));
+        let centre = [sx / n, sy / n];
+        let (height, reach) = *size.get_or_insert_with(|| {
+            let top = pose.positions.iter().map(|p| p.z as f64).fold(ground, f64::max);
+            let reach = pose.positions.iter().map(|p| (p.x as f64 - centre[0]).hypot(p.y as f64 - centre[1])).fold(0.3, f64::max);
+            ((top - ground).max(0.5), reach)
+        });
+        Subject { centre, ground, height, reach }
+    }
+}
+
 impl CameraSpec {
     /// This camera posed for the subject.
     pub fn camera(&self, subject: &Subject) -> Camera {
@@ -216,6 +235,18 @@ mod tests {
         }
         // Front on +x, left on +y.
         assert!(cams[0].eye().x > 2.0 && cams[1].eye().y > -1.0 && cams[2].eye().x < 2.0 && cams[3].eye().y < -1.0);
+    }
+
+    #[test]
+    fn the_subject_follows_the_body_and_keeps_its_first_size() {
+        let pose = |x: f32, top: f32| Pose { positions: vec![nalgebra::Point3::new(x, 0.0, 0.0), nalgebra::Point3::new(x + 0.2, 0.0, top)], normals: vec![] };
+        let mut size = None;
+        let first = Subject::follow(&pose(1.0, 1.8), 0.0, &mut size);
+        assert!((first.centre[0] - 1.1).abs() < 1e-6 && first.centre[1] == 0.0);
+        assert!((first.height - 1.8).abs() < 1e-6 && (first.reach - 0.3).abs() < 1e-9);
+        // Crouching and moving on: the centre follows, the framing does not zoom.
+        let later = Subject::follow(&pose(3.0, 1.0), 0.0, &mut size);
+        assert!((later.centre[0] - 3.1).abs() < 1e-6 && later.height == first.height);
     }
 
     #[test]

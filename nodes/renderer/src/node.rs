@@ -18,7 +18,7 @@ use a2v_graph::Publisher;
 use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
 use crate::render::{Frame, Renderer};
 use crate::ros::{self, Compression};
-use crate::scene::{Lights, Pose, Stage, Surface};
+use crate::scene::{Lights, Stage, Surface};
 use crate::video::{to_image, ContactSheet, Gif};
 
 pub fn params() -> Vec<ParamSpec> {
@@ -46,23 +46,11 @@ struct View {
     gif: Option<Gif>,
 }
 
-/// The latched body and what the cameras follow, fixed from its first mesh.
+/// The latched body, and its size (from its first mesh) that the cameras frame.
 struct Body {
     topology_id: u32,
     surface: Surface,
     size: Option<(f64, f64)>,
-}
-
-fn subject(pose: &Pose, ground: f64, size: &mut Option<(f64, f64)>) -> Subject {
-    let n = pose.positions.len().max(1) as f64;
-    let (sx, sy) = pose.positions.iter().fold((0.0, 0.0), |(x, y), p| (x + p.x as f64, y + p.y as f64));
-    let centre = [sx / n, sy / n];
-    let (height, reach) = *size.get_or_insert_with(|| {
-        let top = pose.positions.iter().map(|p| p.z as f64).fold(ground, f64::max);
-        let reach = pose.positions.iter().map(|p| (p.x as f64 - centre[0]).hypot(p.y as f64 - centre[1])).fold(0.3, f64::max);
-        ((top - ground).max(0.5), reach)
-    });
-    Subject { centre, ground, height, reach }
 }
 
 pub async fn run(mut node: Node) -> Result<()> {
@@ -148,7 +136,7 @@ pub async fn run(mut node: Node) -> Result<()> {
                         }
                     }
                     let Some((mesh, pose)) = newest else { continue };
-                    let subject = subject(&pose, renderer.stage.ground_height, &mut b.size);
+                    let subject = Subject::follow(&pose, renderer.stage.ground_height, &mut b.size);
                     let cameras: Vec<_> = views.iter().map(|v| v.spec.camera(&subject)).collect();
                     let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
                     let stamp = mesh.header.stamp.clone();
