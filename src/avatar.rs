@@ -202,7 +202,7 @@ pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
     let clips = a2v_motion_generator::data::synthetic::generate(a2v_motion_generator::data::synthetic::DEFAULT_SEED);
     let walk = clips.iter().find(|c| c.name.contains("walk")).expect("a synthetic walk").frames.clone();
     let dir = assets_dir()?;
-    let mut out = String::from("| mesh | vertices | load (ms) | ARAP set-up (ms) | factor entries | LBS (ms/frame) | LBS (Hz) | ARAP 2 it. (ms/frame) | ARAP 2 it. (Hz) |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut out = String::from("| mesh | vertices | load (ms) | ARAP set-up (ms) | factor entries | LBS (ms/frame, median / best) | LBS (Hz, best) | ARAP 2 it. (ms/frame, median / best) | ARAP 2 it. (Hz, best) |\n|---|---|---|---|---|---|---|---|---|\n");
     for resolution in [Resolution::Full, Resolution::NoToes, Resolution::Reduced10, Resolution::Reduced3] {
         let clock = Instant::now();
         let body = Body::load(&dir, resolution)?;
@@ -212,16 +212,25 @@ pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
         let mut arap = Deformer::new(&body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?;
         let setup = clock.elapsed().as_secs_f64() * 1e3;
         let mut lbs = Deformer::new(&body, Method::Lbs, DEFAULT_TARGET_WEIGHT)?;
+        // ms per frame in ten blocks of frames/10: (the median block, the best). The best block
+        // is what the code costs when the shared machine lets it run.
         let per_frame = |d: &mut Deformer| {
             d.deform(&body, &poses[0]);
-            let clock = Instant::now();
-            for k in 0..frames {
-                std::hint::black_box(d.deform(&body, &poses[k % poses.len()]));
-            }
-            clock.elapsed().as_secs_f64() * 1e3 / frames as f64
+            let block = (frames / 10).max(1);
+            let mut blocks: Vec<f64> = (0..10)
+                .map(|b| {
+                    let clock = Instant::now();
+                    for k in b * block..(b + 1) * block {
+                        std::hint::black_box(d.deform(&body, &poses[k % poses.len()]));
+                    }
+                    clock.elapsed().as_secs_f64() * 1e3 / block as f64
+                })
+                .collect();
+            blocks.sort_by(f64::total_cmp);
+            (blocks[5], blocks[0])
         };
-        let (l, a) = (per_frame(&mut lbs), per_frame(&mut arap));
-        out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} | {:.0} | {a:.2} | {:.0} |\n", resolution.name(), body.positions.len(), arap.factor_entries().unwrap_or(0), 1e3 / l, 1e3 / a);
+        let ((l, l_best), (a, a_best)) = (per_frame(&mut lbs), per_frame(&mut arap));
+        out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} / {l_best:.3} | {:.0} | {a:.2} / {a_best:.2} | {:.0} |\n", resolution.name(), body.positions.len(), arap.factor_entries().unwrap_or(0), 1e3 / l_best, 1e3 / a_best);
     }
     out += &build_time(&dir)?;
     if let Some(python) = python {

@@ -13,20 +13,26 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::sparse::{nested_dissection, Cholesky, Symmetric};
 
-/// At most this many rotation-fit steps per vertex and local step; a fit stops once its step
-/// turns by under 1e-7 rad, which takes two or three Newton steps when warm-started from the
-/// last iteration or frame (between frames of a 20 Hz motion bones turn by a few degrees).
+/// At most this many rotation-fit steps per vertex and local step; a fit stops after a step
+/// of under 1e-4 rad, which takes about two Newton steps on average when warm-started from
+/// the last iteration or frame (between frames of a 20 Hz motion bones turn by a few degrees).
 const ROTATION_STEPS: usize = 6;
 
 pub struct Arap {
     rest: Vec<Vector3<f64>>,
-    /// Neighbours of each vertex in compressed rows: (j, w_ij, p_i − p_j).
+    /// Neighbours of each vertex in compressed rows: (j, w_ij (p_i − p_j)).
     row_start: Vec<usize>,
-    neighbours: Vec<(u32, f64, Vector3<f64>)>,
+    neighbours: Vec<(u32, Vector3<f64>)>,
+    /// w_ij of each of those neighbours, for [`Arap::energy`].
+    weights: Vec<f64>,
+    /// Σ_j w_ij (p_i − p_j) of each vertex: the R_i part of its global-step right-hand side.
+    edge_sums: Vec<Vector3<f64>>,
     target_weights: Vec<f64>,
     factor: Cholesky,
     /// The last local step's rotations: the next frame starts its rotation fits from them.
     rotations: Vec<UnitQuaternion<f64>>,
+    /// The same as matrices, for the global step.
+    rotation_matrices: Vec<Matrix3<f64>>,
     rhs: Vec<Vector3<f64>>,
     work: Vec<Vector3<f64>>,
 }
@@ -46,18 +52,20 @@ impl Arap {
             off[j].push((i, w));
         }
         let mut row_start = vec![0];
-        let mut neighbours = Vec::new();
+        let (mut neighbours, mut weights) = (Vec::new(), Vec::new());
         for (i, row) in off.iter().enumerate() {
-            neighbours.extend(row.iter().map(|&(j, w)| (j as u32, w, rest[i] - rest[j])));
+            neighbours.extend(row.iter().map(|&(j, w)| (j as u32, (rest[i] - rest[j]) * w)));
+            weights.extend(row.iter().map(|e| e.1));
             row_start.push(neighbours.len());
         }
+        let edge_sums = (0..n).map(|i| neighbours[row_start[i]..row_start[i + 1]].iter().map(|e| e.1).sum()).collect();
         let matrix = Symmetric {
             diagonal: (0..n).map(|i| 2.0 * off[i].iter().map(|e| e.1).sum::<f64>() + target_weights[i]).collect(),
             off_diagonal: off.iter().map(|row| row.iter().map(|&(j, w)| (j, -2.0 * w)).collect()).collect(),
         };
         let factor = Cholesky::factor(&matrix, nested_dissection(rest, &matrix.off_diagonal))
             .map_err(|e| format!("ARAP system: {e} (are there mesh pieces without target weight?)"))?;
-        Ok(Arap { rest: rest.to_vec(), row_start, neighbours, target_weights, factor, rotations: vec![UnitQuaternion::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
+        Ok(Arap { rest: rest.to_vec(), row_start, neighbours, weights, edge_sums, target_weights, factor, rotations: vec![UnitQuaternion::identity(); n], rotation_matrices: vec![Matrix3::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
     }
 
     pub fn len(&self) -> usize {
@@ -85,19 +93,20 @@ impl Arap {
     fn local_step(&mut self, x: &[Vector3<f64>]) {
         for i in 0..self.rest.len() {
             let mut covariance = Matrix3::zeros();
-            for &(j, w, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
-                covariance += (x[i] - x[j as usize]) * (e * w).transpose();
+            for &(j, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
+                covariance += (x[i] - x[j as usize]) * e.transpose();
             }
             nearest_rotation(&covariance, &mut self.rotations[i], ROTATION_STEPS);
+            self.rotation_matrices[i] = *self.rotations[i].to_rotation_matrix().matrix();
         }
     }
 
     fn global_step(&mut self, x: &mut [Vector3<f64>], targets: &[Vector3<f64>]) {
-        let rotations: Vec<Matrix3<f64>> = self.rotations.iter().map(|q| *q.to_rotation_matrix().matrix()).collect();
+        let rotations = &self.rotation_matrices;
         for i in 0..self.rest.len() {
-            let mut b = targets[i] * self.target_weights[i];
-            for &(j, w, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
-                b += (rotations[i] + rotations[j as usize]) * (e * w);
+            let mut b = targets[i] * self.target_weights[i] + rotations[i] * self.edge_sums[i];
+            for &(j, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
+                b += rotations[j as usize] * e;
             }
             self.rhs[i] = b;
         }
@@ -108,10 +117,11 @@ impl Arap {
     pub fn energy(&self, x: &[Vector3<f64>], targets: &[Vector3<f64>]) -> f64 {
         let mut total = 0.0;
         for i in 0..self.rest.len() {
-            let edges = &self.neighbours[self.row_start[i]..self.row_start[i + 1]];
-            let covariance: Matrix3<f64> = edges.iter().map(|&(j, w, e)| (x[i] - x[j as usize]) * (e * w).transpose()).sum();
+            let range = self.row_start[i]..self.row_start[i + 1];
+            let edges = || self.neighbours[range.clone()].iter().zip(&self.weights[range.clone()]).map(|(&(j, _), &w)| (j as usize, w));
+            let covariance: Matrix3<f64> = edges().map(|(j, w)| (x[i] - x[j]) * ((self.rest[i] - self.rest[j]) * w).transpose()).sum();
             let r = polar_rotation(&covariance);
-            total += edges.iter().map(|&(j, w, e)| w * (x[i] - x[j as usize] - r * e).norm_squared()).sum::<f64>();
+            total += edges().map(|(j, w)| w * (x[i] - x[j] - r * (self.rest[i] - self.rest[j])).norm_squared()).sum::<f64>();
             total += self.target_weights[i] * (x[i] - targets[i]).norm_squared();
         }
         total
@@ -154,18 +164,28 @@ fn nearest_rotation(a: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, steps: usize)
         let torque = Vector3::new(b[(2, 1)] - b[(1, 2)], b[(0, 2)] - b[(2, 0)], b[(1, 0)] - b[(0, 1)]);
         let trace = b.trace();
         let hessian = Matrix3::identity() * trace - (b + b.transpose()) * 0.5;
-        let omega = match hessian.cholesky() {
-            Some(c) if trace > 0.0 => c.solve(&torque),
+        let omega = match solve_positive_definite(&hessian, &torque) {
+            Some(omega) if trace > 0.0 => omega,
             _ => torque / (trace.abs() + 1e-12),
         };
-        if omega.norm_squared() < 1e-14 {
-            break;
-        }
         // The turn by |ω| about ω, as the normalised first-order quaternion (1, ω/2): the same
         // axis, an angle of 2·atan(|ω|/2) — no trigonometry.
         let turn = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(1.0, omega.x * 0.5, omega.y * 0.5, omega.z * 0.5));
         *q = turn * *q;
+        // Quadratic convergence: after a Newton step of under 1e-4 rad the fit is off by ~1e-8.
+        if omega.norm_squared() < 1e-8 {
+            break;
+        }
     }
+}
+
+/// H⁻¹ t for a symmetric 3×3 H, by its adjugate, or None unless H is positive definite (its
+/// leading minors positive) — a closed form, as this runs for every vertex and step.
+fn solve_positive_definite(h: &Matrix3<f64>, t: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let (a, b, c, d, e, f) = (h[(0, 0)], h[(1, 1)], h[(2, 2)], h[(0, 1)], h[(0, 2)], h[(1, 2)]);
+    let adjugate = Matrix3::new(b * c - f * f, e * f - d * c, d * f - b * e, e * f - d * c, a * c - e * e, d * e - a * f, d * f - b * e, d * e - a * f, a * b - d * d);
+    let determinant = a * adjugate[(0, 0)] + d * adjugate[(0, 1)] + e * adjugate[(0, 2)];
+    (a > 0.0 && adjugate[(2, 2)] > 0.0 && determinant > 0.0).then(|| adjugate * t / determinant)
 }
 
 /// The same rotation by SVD (with the reflection case handled).
@@ -184,6 +204,16 @@ fn polar_rotation(a: &Matrix3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closed_form_solve_matches_cholesky_and_refuses_indefinite_matrices() {
+        let h = Matrix3::new(3.0, 0.4, -0.2, 0.4, 2.0, 0.3, -0.2, 0.3, 1.5);
+        let t = Vector3::new(0.3, -1.0, 2.0);
+        let expected = h.cholesky().unwrap().solve(&t);
+        assert!((solve_positive_definite(&h, &t).unwrap() - expected).norm() < 1e-12);
+        assert!(solve_positive_definite(&Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0), &t).is_none());
+        assert!(solve_positive_definite(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0), &t).is_none());
+    }
 
     #[test]
     fn warm_started_rotation_fit_matches_the_svd() {

@@ -5,6 +5,10 @@
 
 use nalgebra::Vector3;
 
+mod ordering;
+
+pub use ordering::nested_dissection;
+
 /// A symmetric matrix given by its diagonal and its off-diagonal entries per row (each pair
 /// (i, j) listed in both rows).
 pub struct Symmetric {
@@ -12,13 +16,56 @@ pub struct Symmetric {
     pub off_diagonal: Vec<Vec<(usize, f64)>>,
 }
 
-/// L·Lᵀ = P·A·Pᵀ, with L lower triangular in compressed columns, the diagonal first in each.
+/// L·Lᵀ = P·A·Pᵀ. The solve reads L's strictly lower part twice, by rows going forward and by
+/// columns going back, so that both passes sum into registers instead of scattering updates
+/// through memory; u32 indices keep the bytes it reads per entry at 12.
 pub struct Cholesky {
     /// `order[k]` is the original index of the k-th unknown.
     order: Vec<usize>,
-    col_start: Vec<usize>,
-    rows: Vec<usize>,
-    values: Vec<f64>,
+    inverse_diagonal: Vec<f64>,
+    by_rows: Compressed,
+    by_columns: Compressed,
+}
+
+/// A sparse triangle in compressed rows or columns: line k's entries are
+/// `index[start[k]..start[k + 1]]` and `value[..]`.
+struct Compressed {
+    start: Vec<u32>,
+    index: Vec<u32>,
+    value: Vec<f64>,
+}
+
+impl Compressed {
+    fn line(&self, k: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let range = self.start[k] as usize..self.start[k + 1] as usize;
+        self.index[range.clone()].iter().zip(&self.value[range]).map(|(&i, &v)| (i as usize, v))
+    }
+
+    /// Σ value · x[index] over line k.
+    fn dot(&self, k: usize, x: &[Vector3<f64>]) -> Vector3<f64> {
+        self.line(k).fold(Vector3::zeros(), |sum, (i, v)| sum + x[i] * v)
+    }
+
+    /// The same triangle with lines and indices swapped.
+    fn transposed(&self) -> Compressed {
+        let n = self.start.len() - 1;
+        let mut counts = vec![0u32; n + 1];
+        self.index.iter().for_each(|&i| counts[i as usize + 1] += 1);
+        for k in 0..n {
+            counts[k + 1] += counts[k];
+        }
+        let start = counts.clone();
+        let (mut index, mut value) = (vec![0u32; self.index.len()], vec![0.0; self.index.len()]);
+        for k in 0..n {
+            for (i, v) in self.line(k) {
+                let slot = counts[i] as usize;
+                index[slot] = k as u32;
+                value[slot] = v;
+                counts[i] += 1;
+            }
+        }
+        Compressed { start, index, value }
+    }
 }
 
 const NONE: usize = usize::MAX;
@@ -63,6 +110,9 @@ impl Cholesky {
             col_start.push(col_start.last().unwrap() + c);
         }
         let nnz = col_start[n];
+        if nnz > u32::MAX as usize {
+            return Err(format!("the factor would have {nnz} entries, more than its u32 indices address"));
+        }
         let (mut rows, mut values) = (vec![0usize; nnz], vec![0.0; nnz]);
         let mut next: Vec<usize> = col_start[..n].iter().map(|s| s + 1).collect();
         let (mut x, mut stack, mut path) = (vec![0.0; n], vec![0usize; n], Vec::new());
@@ -105,32 +155,30 @@ impl Cholesky {
             rows[col_start[k]] = k;
             values[col_start[k]] = d.sqrt();
         }
-        Ok(Cholesky { order, col_start, rows, values })
+        let inverse_diagonal = (0..n).map(|k| 1.0 / values[col_start[k]]).collect();
+        let mut by_columns = Compressed { start: vec![0], index: Vec::with_capacity(nnz - n), value: Vec::with_capacity(nnz - n) };
+        for k in 0..n {
+            by_columns.index.extend(rows[col_start[k] + 1..col_start[k + 1]].iter().map(|&r| r as u32));
+            by_columns.value.extend_from_slice(&values[col_start[k] + 1..col_start[k + 1]]);
+            by_columns.start.push(by_columns.index.len() as u32);
+        }
+        Ok(Cholesky { order, inverse_diagonal, by_rows: by_columns.transposed(), by_columns })
     }
 
     /// Entries of L (the fill the ordering left).
     pub fn factor_entries(&self) -> usize {
-        self.values.len()
+        self.order.len() + self.by_columns.index.len()
     }
 
     /// Solves A·x = b for three right-hand sides at once; `work` is scratch of the same length.
     pub fn solve(&self, b: &[Vector3<f64>], x: &mut [Vector3<f64>], work: &mut Vec<Vector3<f64>>) {
-        let n = self.order.len();
         work.clear();
         work.extend(self.order.iter().map(|&i| b[i]));
-        for j in 0..n {
-            let yj = work[j] / self.values[self.col_start[j]];
-            work[j] = yj;
-            for q in self.col_start[j] + 1..self.col_start[j + 1] {
-                work[self.rows[q]] -= yj * self.values[q];
-            }
+        for k in 0..work.len() {
+            work[k] = (work[k] - self.by_rows.dot(k, work)) * self.inverse_diagonal[k];
         }
-        for j in (0..n).rev() {
-            let mut s = work[j];
-            for q in self.col_start[j] + 1..self.col_start[j + 1] {
-                s -= work[self.rows[q]] * self.values[q];
-            }
-            work[j] = s / self.values[self.col_start[j]];
+        for k in (0..work.len()).rev() {
+            work[k] = (work[k] - self.by_columns.dot(k, work)) * self.inverse_diagonal[k];
         }
         for (k, &i) in self.order.iter().enumerate() {
             x[i] = work[k];
@@ -156,47 +204,6 @@ fn elimination_tree(upper: &[Vec<(usize, f64)>]) -> Vec<usize> {
         }
     }
     parent
-}
-
-/// A fill-reducing order of mesh vertices: split the vertices at the median of their widest
-/// axis, number each half first (recursively) and the separator (the vertices of one half
-/// touching the other) last. Surfaces behave like planar graphs here, so the factor stays
-/// near O(n log n).
-pub fn nested_dissection(points: &[Vector3<f64>], neighbours: &[Vec<(usize, f64)>]) -> Vec<usize> {
-    let mut side = vec![0u8; points.len()];
-    let mut order = Vec::with_capacity(points.len());
-    dissect((0..points.len()).collect(), points, neighbours, &mut side, &mut order);
-    order
-}
-
-fn dissect(mut set: Vec<usize>, points: &[Vector3<f64>], neighbours: &[Vec<(usize, f64)>], side: &mut [u8], order: &mut Vec<usize>) {
-    const LEAF: usize = 64;
-    if set.len() <= LEAF {
-        order.extend(set);
-        return;
-    }
-    let (mut lo, mut hi) = (points[set[0]], points[set[0]]);
-    for &v in &set {
-        lo = lo.inf(&points[v]);
-        hi = hi.sup(&points[v]);
-    }
-    let axis = (hi - lo).imax();
-    let mid = set.len() / 2;
-    set.select_nth_unstable_by(mid, |&a, &b| points[a][axis].total_cmp(&points[b][axis]));
-    let right = set.split_off(mid);
-    for &v in &set {
-        side[v] = 1;
-    }
-    for &v in &right {
-        side[v] = 2;
-    }
-    let (separator, right): (Vec<usize>, Vec<usize>) = right.into_iter().partition(|&v| neighbours[v].iter().any(|&(u, _)| side[u] == 1));
-    for &v in set.iter().chain(&right).chain(&separator) {
-        side[v] = 0;
-    }
-    dissect(set, points, neighbours, side, order);
-    dissect(right, points, neighbours, side, order);
-    order.extend(separator);
 }
 
 #[cfg(test)]
