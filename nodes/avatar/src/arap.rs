@@ -9,7 +9,7 @@
 //! Σ_j w_ij (R_i + R_j)(p_i − p_j) + μ t, whose matrix does not change, so it is factored once
 //! and each step is one pair of triangular solves.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::sparse::{nested_dissection, Cholesky, Symmetric};
 
@@ -29,10 +29,8 @@ pub struct Arap {
     edge_sums: Vec<Vector3<f64>>,
     target_weights: Vec<f64>,
     factor: Cholesky,
-    /// The last local step's rotations: the next frame starts its rotation fits from them.
-    rotations: Vec<UnitQuaternion<f64>>,
-    /// The same as matrices, for the global step.
-    rotation_matrices: Vec<Matrix3<f64>>,
+    /// The last local step's rotations: the global step's, and the next fits' warm start.
+    rotations: Vec<Matrix3<f64>>,
     rhs: Vec<Vector3<f64>>,
     work: Vec<Vector3<f64>>,
 }
@@ -65,7 +63,7 @@ impl Arap {
         };
         let factor = Cholesky::factor(&matrix, nested_dissection(rest, &matrix.off_diagonal))
             .map_err(|e| format!("ARAP system: {e} (are there mesh pieces without target weight?)"))?;
-        Ok(Arap { rest: rest.to_vec(), row_start, neighbours, weights, edge_sums, target_weights, factor, rotations: vec![UnitQuaternion::identity(); n], rotation_matrices: vec![Matrix3::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
+        Ok(Arap { rest: rest.to_vec(), row_start, neighbours, weights, edge_sums, target_weights, factor, rotations: vec![Matrix3::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
     }
 
     pub fn len(&self) -> usize {
@@ -97,12 +95,11 @@ impl Arap {
                 covariance += (x[i] - x[j as usize]) * e.transpose();
             }
             nearest_rotation(&covariance, &mut self.rotations[i], ROTATION_STEPS);
-            self.rotation_matrices[i] = *self.rotations[i].to_rotation_matrix().matrix();
         }
     }
 
     fn global_step(&mut self, x: &mut [Vector3<f64>], targets: &[Vector3<f64>]) {
-        let rotations = &self.rotation_matrices;
+        let rotations = &self.rotations;
         for i in 0..self.rest.len() {
             let mut b = targets[i] * self.target_weights[i] + rotations[i] * self.edge_sums[i];
             for &(j, e) in &self.neighbours[self.row_start[i]..self.row_start[i + 1]] {
@@ -150,7 +147,7 @@ fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<(
     Ok(weights)
 }
 
-/// The rotation R maximising tr(Rᵀ A), refined from `q` in place by Newton steps on SO(3):
+/// The rotation R maximising tr(Rᵀ A), refined from `r` in place by Newton steps on SO(3):
 /// with B = A Rᵀ, the gradient of tr(Rᵀ A) under R ← exp([ω]) R is the torque vee(B − Bᵀ) and
 /// its Hessian −(tr B · I − sym B), so ω = (tr B · I − sym B)⁻¹ torque. Near the optimum that
 /// matrix has the eigenvalues σ₂+σ₃, σ₁+σ₃, σ₁+σ₂, and the steps converge quadratically even for
@@ -158,34 +155,50 @@ fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<(
 /// linearly at σ₁/(σ₁+σ₂) per step; far from it, or when the matrix is not positive definite,
 /// the scalar step is taken instead. A warm start from the last fit needs a step or two instead
 /// of an SVD per vertex; `steps` bounds the work.
-fn nearest_rotation(a: &Matrix3<f64>, q: &mut UnitQuaternion<f64>, steps: usize) {
+///
+/// Each step turns R by the quaternion (1, ω/2) — the axis of ω, an angle of 2·atan(|ω|/2) —
+/// scaled by the solve's determinant so that no step divides but the one in the quaternion's
+/// rotation matrix, which is exactly orthogonal whatever the quaternion's length. R is kept as
+/// a matrix: rounding in the products R ← T R drifts its orthogonality by about 1e-16 a step.
+fn nearest_rotation(a: &Matrix3<f64>, r: &mut Matrix3<f64>, steps: usize) {
     for _ in 0..steps {
-        let b = a * q.to_rotation_matrix().matrix().transpose();
+        let b = a * r.transpose();
         let torque = Vector3::new(b[(2, 1)] - b[(1, 2)], b[(0, 2)] - b[(2, 0)], b[(1, 0)] - b[(0, 1)]);
         let trace = b.trace();
         let hessian = Matrix3::identity() * trace - (b + b.transpose()) * 0.5;
-        let omega = match solve_positive_definite(&hessian, &torque) {
-            Some(omega) if trace > 0.0 => omega,
-            _ => torque / (trace.abs() + 1e-12),
+        // ω = v / scale.
+        let (v, scale) = match solve_positive_definite(&hessian, &torque) {
+            Some(solution) if trace > 0.0 => solution,
+            _ => (torque, trace.abs() + 1e-12),
         };
-        // The turn by |ω| about ω, as the normalised first-order quaternion (1, ω/2): the same
-        // axis, an angle of 2·atan(|ω|/2) — no trigonometry.
-        let turn = UnitQuaternion::new_normalize(nalgebra::Quaternion::new(1.0, omega.x * 0.5, omega.y * 0.5, omega.z * 0.5));
-        *q = turn * *q;
+        *r = quaternion_rotation(2.0 * scale, &v) * *r;
         // Quadratic convergence: after a Newton step of under 1e-4 rad the fit is off by ~1e-8.
-        if omega.norm_squared() < 1e-8 {
+        if v.norm_squared() < 1e-8 * scale * scale {
             break;
         }
     }
 }
 
-/// H⁻¹ t for a symmetric 3×3 H, by its adjugate, or None unless H is positive definite (its
-/// leading minors positive) — a closed form, as this runs for every vertex and step.
-fn solve_positive_definite(h: &Matrix3<f64>, t: &Vector3<f64>) -> Option<Vector3<f64>> {
+/// The rotation matrix of the quaternion w + v (any non-zero length).
+fn quaternion_rotation(w: f64, v: &Vector3<f64>) -> Matrix3<f64> {
+    let s = 2.0 / (w * w + v.norm_squared());
+    let (x, y, z) = (v.x, v.y, v.z);
+    let (xx, yy, zz, xy, xz, yz, wx, wy, wz) = (x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z);
+    Matrix3::new(
+        1.0 - s * (yy + zz), s * (xy - wz), s * (xz + wy),
+        s * (xy + wz), 1.0 - s * (xx + zz), s * (yz - wx),
+        s * (xz - wy), s * (yz + wx), 1.0 - s * (xx + yy),
+    )
+}
+
+/// H⁻¹ t for a symmetric 3×3 H as (adj(H) t, det H), by its adjugate, or None unless H is
+/// positive definite (its leading minors positive) — a closed form, as this runs for every
+/// vertex and step, and without the division, which the caller folds into its own.
+fn solve_positive_definite(h: &Matrix3<f64>, t: &Vector3<f64>) -> Option<(Vector3<f64>, f64)> {
     let (a, b, c, d, e, f) = (h[(0, 0)], h[(1, 1)], h[(2, 2)], h[(0, 1)], h[(0, 2)], h[(1, 2)]);
     let adjugate = Matrix3::new(b * c - f * f, e * f - d * c, d * f - b * e, e * f - d * c, a * c - e * e, d * e - a * f, d * f - b * e, d * e - a * f, a * b - d * d);
     let determinant = a * adjugate[(0, 0)] + d * adjugate[(0, 1)] + e * adjugate[(0, 2)];
-    (a > 0.0 && adjugate[(2, 2)] > 0.0 && determinant > 0.0).then(|| adjugate * t / determinant)
+    (a > 0.0 && adjugate[(2, 2)] > 0.0 && determinant > 0.0).then(|| (adjugate * t, determinant))
 }
 
 /// The same rotation by SVD (with the reflection case handled).
@@ -210,7 +223,8 @@ mod tests {
         let h = Matrix3::new(3.0, 0.4, -0.2, 0.4, 2.0, 0.3, -0.2, 0.3, 1.5);
         let t = Vector3::new(0.3, -1.0, 2.0);
         let expected = h.cholesky().unwrap().solve(&t);
-        assert!((solve_positive_definite(&h, &t).unwrap() - expected).norm() < 1e-12);
+        let (v, determinant) = solve_positive_definite(&h, &t).unwrap();
+        assert!((v / determinant - expected).norm() < 1e-12);
         assert!(solve_positive_definite(&Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0), &t).is_none());
         assert!(solve_positive_definite(&Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0), &t).is_none());
     }
@@ -219,10 +233,11 @@ mod tests {
     fn warm_started_rotation_fit_matches_the_svd() {
         let truth = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
         let a = truth.matrix() * Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.5, 0.2, 0.0, 0.2, 0.7);
-        let mut q = UnitQuaternion::identity();
+        let mut r = Matrix3::identity();
         // From cold (the identity) it converges linearly; warm starts need a step or two.
-        nearest_rotation(&a, &mut q, 100);
-        assert!((q.to_rotation_matrix().matrix() - polar_rotation(&a)).norm() < 1e-5);
+        nearest_rotation(&a, &mut r, 100);
+        assert!((r - polar_rotation(&a)).norm() < 1e-5);
+        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-14, "R is orthogonal");
     }
 
     /// A bar of quads bent by its targets: energy never rises, and a rigidly moved body is
