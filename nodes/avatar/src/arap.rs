@@ -11,7 +11,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use crate::sparse::{nested_dissection, Cholesky, Symmetric};
+use crate::sparse::{minimum_degree, Cholesky, Symmetric};
 
 /// At most this many rotation-fit steps per vertex and local step; a fit stops after a step
 /// of under 1e-4 rad, which takes about two Newton steps on average when warm-started from
@@ -61,7 +61,7 @@ impl Arap {
             diagonal: (0..n).map(|i| 2.0 * off[i].iter().map(|e| e.1).sum::<f64>() + target_weights[i]).collect(),
             off_diagonal: off.iter().map(|row| row.iter().map(|&(j, w)| (j, -2.0 * w)).collect()).collect(),
         };
-        let factor = Cholesky::factor(&matrix, nested_dissection(rest, &matrix.off_diagonal))
+        let factor = Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal))
             .map_err(|e| format!("ARAP system: {e} (are there mesh pieces without target weight?)"))?;
         Ok(Arap { rest: rest.to_vec(), row_start, neighbours, weights, edge_sums, target_weights, factor, rotations: vec![Matrix3::identity(); n], rhs: vec![Vector3::zeros(); n], work: Vec::new() })
     }

@@ -14,7 +14,7 @@ use crate::photo::{self, Landmarks, Photo};
 use crate::raster::Raster;
 use crate::shape::{self, Shape};
 use crate::skin::{self, Pose};
-use crate::sparse::{nested_dissection, Cholesky, Symmetric};
+use crate::sparse::{minimum_degree, Cholesky, Symmetric};
 
 /// The body's rest shape as a linear function of β on either side of 0, for fast evaluation.
 pub struct ShapeSpace {
@@ -466,7 +466,7 @@ fn outline_displacement(body: &Body, posed: &[Vector3<f64>], camera: &Camera, ra
         off[j as usize].push((i as usize, -1.0));
     }
     let matrix = Symmetric { diagonal: (0..posed.len()).map(|i| off[i].len() as f64 + 1e-3 + if pins[i].is_some() { 1.0 } else { 0.0 }).collect(), off_diagonal: off };
-    let factor = Cholesky::factor(&matrix, nested_dissection(posed, &matrix.off_diagonal)).map_err(anyhow::Error::msg)?;
+    let factor = Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal)).map_err(anyhow::Error::msg)?;
     let rhs: Vec<Vector3<f64>> = pins.iter().map(|p| p.unwrap_or_else(Vector3::zeros)).collect();
     let mut d = vec![Vector3::zeros(); posed.len()];
     factor.solve(&rhs, &mut d, &mut Vec::new());

@@ -1,13 +1,13 @@
 //! Sparse Cholesky factorisation of symmetric positive definite matrices, for ARAP's global
 //! step: factored once per avatar, then each frame costs two triangular solves. Up-looking
-//! factorisation over the elimination tree (as in Davis' CSparse), after a geometric
-//! nested-dissection ordering of the mesh vertices that keeps the factor's fill low.
+//! factorisation over the elimination tree (as in Davis' CSparse), after a minimum-degree
+//! ordering of the unknowns that keeps the factor's fill low.
 
 use nalgebra::Vector3;
 
 mod ordering;
 
-pub use ordering::nested_dissection;
+pub use ordering::minimum_degree;
 
 /// A symmetric matrix given by its diagonal and its off-diagonal entries per row (each pair
 /// (i, j) listed in both rows).
@@ -238,7 +238,7 @@ mod tests {
         let (points, a) = grid(23, 17, 0.01);
         let n = points.len();
         let b: Vec<Vector3<f64>> = (0..n).map(|i| Vector3::new((i as f64).sin(), (i as f64 * 0.3).cos(), 1.0)).collect();
-        for order in [(0..n).collect(), (0..n).rev().collect(), nested_dissection(&points, &a.off_diagonal)] {
+        for order in [(0..n).collect(), (0..n).rev().collect(), minimum_degree(&a.off_diagonal)] {
             let chol = Cholesky::factor(&a, order).unwrap();
             let mut x = vec![Vector3::zeros(); n];
             chol.solve(&b, &mut x, &mut Vec::new());
@@ -249,15 +249,15 @@ mod tests {
     }
 
     #[test]
-    fn nested_dissection_is_a_permutation_with_less_fill_than_rows_in_order() {
+    fn minimum_degree_is_a_permutation_with_less_fill_than_rows_in_order() {
         let (points, a) = grid(60, 60, 0.01);
-        let order = nested_dissection(&points, &a.off_diagonal);
+        let order = minimum_degree(&a.off_diagonal);
         let mut sorted = order.clone();
         sorted.sort();
         assert_eq!(sorted, (0..points.len()).collect::<Vec<_>>());
         let natural = Cholesky::factor(&a, (0..points.len()).collect()).unwrap().factor_entries();
-        let dissected = Cholesky::factor(&a, order).unwrap().factor_entries();
-        assert!(dissected * 2 < natural, "nested dissection {dissected} entries, natural order {natural}");
+        let ordered = Cholesky::factor(&a, order).unwrap().factor_entries();
+        assert!(ordered * 2 < natural, "minimum degree {ordered} entries, natural order {natural}");
     }
 
     #[test]

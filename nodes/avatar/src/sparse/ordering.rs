@@ -1,52 +1,72 @@
 //! A fill-reducing order of the unknowns for [`super::Cholesky`].
 
-use nalgebra::Vector3;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
-/// A fill-reducing order of mesh vertices: split the vertices at a median plane, number each
-/// half first (recursively) and the separator (the vertices of one half touching the other)
-/// last. Surfaces behave like planar graphs here, so the factor stays near O(n log n). Of 13
-/// plane directions the one with the smallest separator is taken: on the 13k-vertex body that
-/// leaves 403k factor entries where the widest axis alone left 613k.
-pub fn nested_dissection(points: &[Vector3<f64>], neighbours: &[Vec<(usize, f64)>]) -> Vec<usize> {
-    let mut side = vec![0u8; points.len()];
-    let mut order = Vec::with_capacity(points.len());
-    dissect((0..points.len()).collect(), points, neighbours, &mut side, &mut order);
+/// The unknowns in minimum-degree order: each step eliminates a vertex of least degree in the
+/// elimination graph, whose neighbours then become a clique (the fill it causes), ties going
+/// to the lowest index. On the 13k-vertex body this leaves 305k factor entries, as METIS's
+/// nested dissection does (304.9k), where geometric nested dissection by median planes left
+/// 403k.
+pub fn minimum_degree(neighbours: &[Vec<(usize, f64)>]) -> Vec<usize> {
+    let n = neighbours.len();
+    let mut adjacency: Vec<Vec<u32>> = neighbours
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let mut row: Vec<u32> = row.iter().filter(|e| e.0 != i).map(|e| e.0 as u32).collect();
+            row.sort_unstable();
+            row.dedup();
+            row
+        })
+        .collect();
+    let mut eliminated = vec![false; n];
+    // Stale entries (an older degree) are skipped when popped.
+    let mut queue: BinaryHeap<Reverse<(usize, usize)>> = (0..n).map(|v| Reverse((adjacency[v].len(), v))).collect();
+    let (mut order, mut merged) = (Vec::with_capacity(n), Vec::new());
+    while let Some(Reverse((degree, v))) = queue.pop() {
+        if eliminated[v] || degree != adjacency[v].len() {
+            continue;
+        }
+        eliminated[v] = true;
+        order.push(v);
+        let clique = std::mem::take(&mut adjacency[v]);
+        for &a in &clique {
+            union_without(&adjacency[a as usize], &clique, [a, v as u32], &mut merged);
+            std::mem::swap(&mut adjacency[a as usize], &mut merged);
+            queue.push(Reverse((adjacency[a as usize].len(), a as usize)));
+        }
+    }
     order
 }
 
-fn dissect(set: Vec<usize>, points: &[Vector3<f64>], neighbours: &[Vec<(usize, f64)>], side: &mut [u8], order: &mut Vec<usize>) {
-    const LEAF: usize = 4;
-    if set.len() <= LEAF {
-        order.extend(set);
-        return;
+/// The sorted union of sorted `a` and `b`, less `skip`, into `out`.
+fn union_without(a: &[u32], b: &[u32], skip: [u32; 2], out: &mut Vec<u32>) {
+    out.clear();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) if x == y => {
+                i += 1;
+                j += 1;
+                x
+            }
+            (Some(&x), Some(&y)) if x < y => {
+                i += 1;
+                x
+            }
+            (Some(&x), None) => {
+                i += 1;
+                x
+            }
+            (_, Some(&y)) => {
+                j += 1;
+                y
+            }
+            (None, None) => unreachable!(),
+        };
+        if !skip.contains(&next) {
+            out.push(next);
+        }
     }
-    // The median cut across whichever of these directions has the smallest separator.
-    let directions = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1), (1, 1, 1), (1, 1, -1), (1, -1, 1), (1, -1, -1)];
-    let (left, right, separator) = directions
-        .iter()
-        .map(|&(x, y, z)| bisect(set.clone(), &Vector3::new(x as f64, y as f64, z as f64), points, neighbours, side))
-        .min_by_key(|(_, _, separator)| separator.len())
-        .expect("directions");
-    dissect(left, points, neighbours, side, order);
-    dissect(right, points, neighbours, side, order);
-    order.extend(separator);
-}
-
-/// Splits `set` at the median of its points along `direction` into (left, right, separator):
-/// the separator is the vertices of one half touching the other, from whichever half has fewer.
-fn bisect(mut set: Vec<usize>, direction: &Vector3<f64>, points: &[Vector3<f64>], neighbours: &[Vec<(usize, f64)>], side: &mut [u8]) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-    let mid = set.len() / 2;
-    set.select_nth_unstable_by(mid, |&a, &b| points[a].dot(direction).total_cmp(&points[b].dot(direction)));
-    let mut right = set.split_off(mid);
-    let mut left = set;
-    left.iter().for_each(|&v| side[v] = 1);
-    right.iter().for_each(|&v| side[v] = 2);
-    let border = |half: &[usize], other: u8| -> Vec<usize> { half.iter().copied().filter(|&v| neighbours[v].iter().any(|&(u, _)| side[u] == other)).collect() };
-    let (left_border, right_border) = (border(&left, 2), border(&right, 1));
-    left.iter().chain(&right).for_each(|&v| side[v] = 0);
-    let (half, separator) = if left_border.len() < right_border.len() { (&mut left, left_border) } else { (&mut right, right_border) };
-    separator.iter().for_each(|&v| side[v] = 1);
-    half.retain(|&v| side[v] == 0);
-    separator.iter().for_each(|&v| side[v] = 0);
-    (left, right, separator)
 }
