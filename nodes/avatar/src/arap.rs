@@ -159,7 +159,8 @@ fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<(
 /// Each step turns R by the quaternion (1, ω/2) — the axis of ω, an angle of 2·atan(|ω|/2) —
 /// scaled by the solve's determinant so that no step divides but the one in the quaternion's
 /// rotation matrix, which is exactly orthogonal whatever the quaternion's length. R is kept as
-/// a matrix: rounding in the products R ← T R drifts its orthogonality by about 1e-16 a step.
+/// a matrix: rounding in the products R ← T R drifts its orthogonality only slowly (‖RRᵀ − I‖
+/// 1.3e-13 after 100k fits, in the test).
 fn nearest_rotation(a: &Matrix3<f64>, r: &mut Matrix3<f64>, steps: usize) {
     for _ in 0..steps {
         let b = a * r.transpose();
@@ -238,6 +239,21 @@ mod tests {
         nearest_rotation(&a, &mut r, 100);
         assert!((r - polar_rotation(&a)).norm() < 1e-5);
         assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-14, "R is orthogonal");
+    }
+
+    /// The node keeps each R across an unbounded stream of frames: following a slowly turning
+    /// target for 100k fits leaves it orthogonal and on the target.
+    #[test]
+    fn rotations_kept_over_a_long_stream_stay_orthogonal() {
+        let stretch = Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.5, 0.2, 0.0, 0.2, 0.01);
+        let mut r = Matrix3::identity();
+        for k in 0..100_000 {
+            let truth = Rotation3::from_euler_angles(k as f64 * 1e-3, (k as f64 * 7e-4).sin(), k as f64 * -3e-4);
+            nearest_rotation(&(truth.matrix() * stretch), &mut r, ROTATION_STEPS);
+        }
+        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12, "drifted to {}", (r * r.transpose() - Matrix3::identity()).norm());
+        let truth = Rotation3::from_euler_angles(99_999.0 * 1e-3, (99_999.0f64 * 7e-4).sin(), 99_999.0 * -3e-4);
+        assert!((r - truth.matrix()).norm() < 1e-5);
     }
 
     /// A bar of quads bent by its targets: energy never rises, and a rigidly moved body is

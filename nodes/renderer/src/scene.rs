@@ -134,7 +134,8 @@ impl Stage {
             let i = v as i64;
             i - ((i as f64) > v) as i64
         };
-        let (i, j) = (floor(x / self.tile_size), floor(y / self.tile_size));
+        let per_tile = 1.0 / self.tile_size;
+        let (i, j) = (floor(x * per_tile), floor(y * per_tile));
         self.tiles[(i + j).rem_euclid(2) as usize]
     }
 

@@ -49,10 +49,12 @@ impl ShadowMap {
         }
     }
 
-    fn depth_of(&self, nearness: f32) -> f64 {
+    /// The nearness (see [`DepthMap`]) of a point at `depth`: a texel shadows a point iff its
+    /// nearness is above the point's, so the lookup compares nearness and converts once.
+    fn nearness_at(&self, depth: f64) -> f32 {
         match self.projection {
-            Projection::Orthographic { .. } => -nearness as f64,
-            Projection::Perspective { .. } => 1.0 / nearness as f64,
+            Projection::Orthographic { .. } => -depth as f32,
+            Projection::Perspective { .. } => (1.0 / depth) as f32,
         }
     }
 
@@ -88,7 +90,14 @@ impl ShadowMap {
     pub fn light_at(&self, p: &Point3<f64>, normal: &Vector3<f64>) -> f32 {
         let m = &self.map;
         let ([x, y, _], depth) = self.to_map(&(p + normal * self.bias));
-        if depth <= 0.0 {
+        if depth - self.bias <= 0.0 {
+            return 1.0;
+        }
+        // The 4 × 4 texels from floor(x − 1.5), floor(y − 1.5) miss everything drawn: most
+        // lookups end here, so before rounding.
+        let (u, v) = (x - 1.5, y - 1.5);
+        let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
+        if u < x0 - 3.0 || u >= x1 || v < y0 - 3.0 || v >= y1 {
             return 1.0;
         }
         // Down to the integer below (f64::floor is a libm call on baseline x86-64).
@@ -96,25 +105,30 @@ impl ShadowMap {
             let i = v as i64 as f64;
             i - (i > v) as i64 as f64
         };
-        let (bx, by) = (floor(x - 1.5), floor(y - 1.5));
-        let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
-        if bx + 4.0 <= x0 || bx >= x1 || by + 4.0 <= y0 || by >= y1 {
-            return 1.0;
-        }
-        let (fx, fy) = ((x - 1.5 - bx) as f32, (y - 1.5 - by) as f32);
+        let (bx, by) = (floor(u), floor(v));
+        let (fx, fy) = ((u - bx) as f32, (v - by) as f32);
         let weights = |f: f32| [1.0 - f, 1.0, 1.0, f];
         let (wx, wy) = (weights(fx), weights(fy));
+        // Nearer than the point (less the bias) shadows it; empty texels hold -∞.
+        let blocking = self.nearness_at(depth - self.bias);
+        let (bx, by) = (bx as i64, by as i64);
+        let size = m.size as i64;
         let mut lit = 0.0;
-        for (j, wy) in wy.iter().enumerate() {
-            let ty = by as i64 + j as i64;
-            for (i, wx) in wx.iter().enumerate() {
-                let tx = bx as i64 + i as i64;
-                let open = tx < 0 || ty < 0 || tx >= m.size as i64 || ty >= m.size as i64 || {
-                    let near = m.nearness[ty as usize * m.size + tx as usize];
-                    near == f32::NEG_INFINITY || self.depth_of(near) >= depth - self.bias
-                };
-                if open {
-                    lit += wx * wy;
+        if bx >= 0 && by >= 0 && bx + 4 <= size && by + 4 <= size {
+            for (j, wy) in wy.iter().enumerate() {
+                let row = &m.nearness[(by as usize + j) * m.size + bx as usize..][..4];
+                let open: f32 = row.iter().zip(&wx).map(|(&near, wx)| if near > blocking { 0.0 } else { *wx }).sum();
+                lit += wy * open;
+            }
+        } else {
+            for (j, wy) in wy.iter().enumerate() {
+                let ty = by + j as i64;
+                for (i, wx) in wx.iter().enumerate() {
+                    let tx = bx + i as i64;
+                    let outside = tx < 0 || ty < 0 || tx >= size || ty >= size;
+                    if outside || m.nearness[(ty * size + tx) as usize] <= blocking {
+                        lit += wx * wy;
+                    }
                 }
             }
         }
