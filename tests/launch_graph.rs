@@ -207,11 +207,21 @@ fn nodes_in_one_process_hear_each_other() {
     let vertices = topology[0]["vertex_count"].as_u64().unwrap() as usize;
     let meshes = values_on(&recorded, "/avatar/mesh");
     assert!(meshes.len() >= 30, "/avatar/mesh: {} messages in 4 s at 20 Hz", meshes.len());
-    let joint_stamps: Vec<serde_json::Value> = values_on(&recorded, "/joint_states").iter().map(|j| j["header"]["stamp"].clone()).collect();
+    let joint_stamps: Vec<(i64, i64)> = values_on(&recorded, "/joint_states").iter().map(stamp_of).collect();
+    // The recorder matches each stream in its own time and stops them all at once: a mesh made
+    // from a joint state sent before it heard /joint_states, or left unwritten at the stop, has
+    // no twin in the bag. Between the first and the last recorded joint state, every mesh has.
+    let (first, last) = (*joint_stamps.iter().min().expect("joint states recorded"), *joint_stamps.iter().max().unwrap());
+    let mut twins = 0;
     for m in &meshes {
         assert_eq!(m["positions"].as_array().unwrap().len(), 3 * vertices);
-        assert!(joint_stamps.contains(&m["header"]["stamp"]), "a mesh stamped like no joint state");
+        let stamp = stamp_of(m);
+        if (first..=last).contains(&stamp) {
+            assert!(joint_stamps.contains(&stamp), "a mesh stamped {stamp:?}, like no joint state recorded ({first:?} to {last:?})");
+            twins += 1;
+        }
     }
+    assert!(twins >= 30, "{twins} meshes stamped like recorded joint states");
 }
 
 #[test]

@@ -16,12 +16,15 @@ use a2v_msgs::tf2_msgs::TFMessage;
 use a2v_msgs::visualization_msgs::*;
 use a2v_msgs::{from_cdr, to_cdr, Message};
 
+/// Decodes rosbags' CDR of a value and says whether it equals the value.
+type Decoder = Box<dyn Fn(&[u8]) -> Result<bool, String>>;
+
 /// One value of one type, with what the Rust side needs to check rosbags' answer.
 struct Case {
     type_name: &'static str,
     value: serde_json::Value,
     ours: Vec<u8>,
-    decode_theirs: Box<dyn Fn(&[u8]) -> Result<bool, String>>,
+    decode_theirs: Decoder,
 }
 
 fn case<M: Message + PartialEq>(value: M) -> Case {

@@ -26,8 +26,8 @@ pub fn to_urdf(skeleton: &Skeleton, lengths: &[f64]) -> String {
         out,
         "  <joint name=\"base_to_{root}\" type=\"fixed\">\n    <parent link=\"base_link\"/>\n    <child link=\"{root}\"/>\n    <origin xyz=\"0 0 0\" rpy=\"{roll} {pitch} {yaw}\"/>\n  </joint>"
     );
-    for c in 0..skeleton.len() {
-        let Some(p) = skeleton.parents[c] else { continue };
+    for (c, &p) in skeleton.parents.iter().enumerate() {
+        let Some(p) = p else { continue };
         let name = skeleton.joints[c];
         let mut parent = skeleton.joints[p].to_owned();
         for (axis, dir) in [("x", "1 0 0"), ("y", "0 1 0"), ("z", "0 0 1")] {

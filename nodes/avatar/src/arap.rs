@@ -125,9 +125,12 @@ impl Arap {
     }
 }
 
+/// An edge (i, j), i < j, and its weight.
+type WeightedEdge = ((usize, usize), f64);
+
 /// Cotangent weights (cot α + cot β)/2 of every edge, clamped to a small positive floor: the
 /// local step's rotation fit is only a least-squares fit for non-negative weights.
-fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<((usize, usize), f64)>, String> {
+fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<WeightedEdge>, String> {
     let mut sums: std::collections::HashMap<(usize, usize), f64> = std::collections::HashMap::new();
     for t in triangles {
         let t = t.map(|i| i as usize);
@@ -287,12 +290,7 @@ mod tests {
                 tris.push([a, d, c]);
             }
         }
-        let mut mu = vec![0.0; rest.len()];
-        for v in 0..rest.len() {
-            if v % w == 0 || v % w == w - 1 {
-                mu[v] = 10.0;
-            }
-        }
+        let mu: Vec<f64> = (0..rest.len()).map(|v| if v % w == 0 || v % w == w - 1 { 10.0 } else { 0.0 }).collect();
         let mut arap = Arap::new(&rest, &tris, mu.clone()).unwrap();
         // Bend: the right end turned 90° about z through the bar's middle, the left end kept.
         let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);

@@ -88,7 +88,7 @@ impl Retarget {
         let at = |link: &str| rest[link].translation.vector;
         let skeleton_depth = at("pelvis").z - HUMANACT12.iter().map(|m| at(m.2).z).fold(f64::INFINITY, f64::min);
         let foot_height = bone("foot_l")?.tail.z.min(bone("foot_r")?.tail.z);
-        if !(skeleton_depth > 0.0) {
+        if skeleton_depth.is_nan() || skeleton_depth <= 0.0 {
             bail!("robot '{}' has no legs below its pelvis in its rest pose", urdf.name);
         }
         Ok(Retarget { urdf, drives, rest_hips, scale: (bone("pelvis")?.head.z - foot_height) / skeleton_depth, foot_height })

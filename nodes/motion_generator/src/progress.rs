@@ -12,7 +12,7 @@ pub fn bar(total: u64) -> ProgressBar {
 /// Prints the bar's state as a line every `every` steps when it is hidden.
 pub fn log_line(bar: &ProgressBar, every: u64) {
     let pos = bar.position();
-    if bar.is_hidden() && pos % every == 0 {
+    if bar.is_hidden() && pos.is_multiple_of(every) {
         let rate = bar.per_sec();
         let left = bar.length().unwrap_or(pos).saturating_sub(pos) as f64;
         eprintln!("{pos}/{} {rate:.2}/s ETA {:.0} s {}", bar.length().unwrap_or(0), left / rate.max(1e-9), bar.message());

@@ -155,6 +155,8 @@ pub struct Losses {
 }
 
 /// Runs the model over a batch with teacher forcing, as in training.
+// The sums stay out-of-place additions: tch's `+=` is an in-place `add_`.
+#[allow(clippy::assign_op_pattern)]
 pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, labels: &Tensor, opts: &TrainOptions, kl_weight: f64) -> Losses {
     let (b, t) = (poses.size()[0], poses.size()[1]);
     let action = labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);

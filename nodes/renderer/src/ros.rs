@@ -20,7 +20,7 @@ pub const AVATAR_SPECULAR: f32 = 0.08;
 pub fn surface(t: &AvatarTopology) -> Result<Surface> {
     let n = t.vertex_count as usize;
     ensure!(n > 0, "topology {} has no vertices", t.topology_id);
-    ensure!(t.triangles.len() % 3 == 0, "topology {}: {} triangle indices is not a multiple of 3", t.topology_id, t.triangles.len());
+    ensure!(t.triangles.len().is_multiple_of(3), "topology {}: {} triangle indices is not a multiple of 3", t.topology_id, t.triangles.len());
     if let Some(bad) = t.triangles.iter().find(|&&i| i as usize >= n) {
         bail!("topology {}: triangle index {bad} is out of range for {n} vertices", t.topology_id);
     }

@@ -72,7 +72,7 @@ impl ContactSheet {
     }
 
     pub fn add(&mut self, views: &[Frame]) {
-        if self.seen % self.every == 0 {
+        if self.seen.is_multiple_of(self.every) {
             self.rows.resize_with(views.len(), Vec::new);
             for (row, v) in self.rows.iter_mut().zip(views) {
                 let width = (self.cell as f64 * v.width as f64 / v.height as f64).round().max(1.0) as u32;

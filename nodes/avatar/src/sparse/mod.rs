@@ -149,7 +149,7 @@ impl Cholesky {
                 next[i] += 1;
             }
             // A pivot lost to rounding (relative to its diagonal) means a singular matrix.
-            if !(d > 1e-12 * a.diagonal[order[k]].abs()) {
+            if d.is_nan() || d <= 1e-12 * a.diagonal[order[k]].abs() {
                 return Err(format!("matrix is not positive definite (pivot {d:e} at unknown {})", order[k]));
             }
             rows[col_start[k]] = k;
