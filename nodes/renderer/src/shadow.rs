@@ -114,21 +114,13 @@ impl ShadowMap {
         let (bx, by) = (bx as i64, by as i64);
         let size = m.size as i64;
         let mut lit = 0.0;
-        if bx >= 0 && by >= 0 && bx + 4 <= size && by + 4 <= size {
-            for (j, wy) in wy.iter().enumerate() {
-                let row = &m.nearness[(by as usize + j) * m.size + bx as usize..][..4];
-                let open: f32 = row.iter().zip(&wx).map(|(&near, wx)| if near > blocking { 0.0 } else { *wx }).sum();
-                lit += wy * open;
-            }
-        } else {
-            for (j, wy) in wy.iter().enumerate() {
-                let ty = by + j as i64;
-                for (i, wx) in wx.iter().enumerate() {
-                    let tx = bx + i as i64;
-                    let outside = tx < 0 || ty < 0 || tx >= size || ty >= size;
-                    if outside || m.nearness[(ty * size + tx) as usize] <= blocking {
-                        lit += wx * wy;
-                    }
+        for (j, wy) in wy.iter().enumerate() {
+            let ty = by + j as i64;
+            for (i, wx) in wx.iter().enumerate() {
+                let tx = bx + i as i64;
+                let outside = tx < 0 || ty < 0 || tx >= size || ty >= size;
+                if outside || m.nearness[(ty * size + tx) as usize] <= blocking {
+                    lit += wx * wy;
                 }
             }
         }
