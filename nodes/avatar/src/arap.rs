@@ -249,14 +249,14 @@ mod tests {
     #[test]
     fn rotations_kept_over_a_long_stream_stay_orthogonal() {
         let stretch = Matrix3::new(2.0, 0.1, 0.0, 0.1, 1.5, 0.2, 0.0, 0.2, 0.01);
+        let truth = |k: f64| Rotation3::from_euler_angles(k * 1e-3, (k * 7e-4).sin(), k * -3e-4);
         let mut r = Matrix3::identity();
         for k in 0..100_000 {
-            let truth = Rotation3::from_euler_angles(k as f64 * 1e-3, (k as f64 * 7e-4).sin(), k as f64 * -3e-4);
-            nearest_rotation(&(truth.matrix() * stretch), &mut r, ROTATION_STEPS);
+            nearest_rotation(&(truth(k as f64).matrix() * stretch), &mut r, ROTATION_STEPS);
         }
-        assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12, "drifted to {}", (r * r.transpose() - Matrix3::identity()).norm());
-        let truth = Rotation3::from_euler_angles(99_999.0 * 1e-3, (99_999.0f64 * 7e-4).sin(), 99_999.0 * -3e-4);
-        assert!((r - truth.matrix()).norm() < 1e-5);
+        let drift = (r * r.transpose() - Matrix3::identity()).norm();
+        assert!(drift < 1e-12, "drifted to {drift}");
+        assert!((r - truth(99_999.0).matrix()).norm() < 1e-5);
     }
 
     /// A bar of quads bent by its targets: energy never rises, and a rigidly moved body is
