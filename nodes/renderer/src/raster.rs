@@ -2,15 +2,14 @@
 //! depth test on inverse depth (which is linear in screen space), and near-plane clipping.
 //!
 //! The colour pass does not run here: the 4× multisampled visibility buffer keeps, per sample,
-//! which triangle is nearest, and shading reads it once per pixel and triangle.
+//! which triangle is nearest, and shading reads it once per pixel and triangle. The ground is
+//! not drawn into it: it is a plane, compared with the body's depth when the view is shaded.
 
 /// Sample positions inside a pixel: Direct3D's rotated-grid 4× pattern.
 pub const SAMPLES: [[f32; 2]; 4] = [[0.375, 0.125], [0.875, 0.375], [0.125, 0.625], [0.625, 0.875]];
 
-/// No triangle: the sky.
-pub const SKY: u32 = u32::MAX;
-/// No triangle: the ground plane.
-pub const GROUND: u32 = u32::MAX - 1;
+/// No triangle.
+pub const EMPTY: u32 = u32::MAX;
 
 /// A triangle in screen space: pixel x, y and inverse depth per corner.
 pub type ScreenTriangle = [[f32; 3]; 3];
@@ -23,10 +22,33 @@ pub enum Cull {
     Back,
 }
 
-/// The edge functions of one triangle, positive inside, and its inverse-depth plane.
+/// A linear function of screen position: `at_origin` at the top-left corner of the triangle's
+/// box, stepping by `dx` and `dy` per pixel. Kept relative to that corner, so that f32 keeps
+/// its precision near the edges however far from the screen's origin they are.
+#[derive(Clone, Copy)]
+struct Linear {
+    dx: f32,
+    dy: f32,
+    at_origin: f32,
+}
+
+impl Linear {
+    /// Its values at `offsets` from a point.
+    fn spread<const N: usize>(&self, offsets: [[f32; 2]; N]) -> [f32; N] {
+        offsets.map(|o| self.dx * o[0] + self.dy * o[1])
+    }
+
+    #[inline(always)]
+    fn row(&self, y: f32) -> f32 {
+        self.at_origin + self.dy * y
+    }
+}
+
+/// The edge functions of one triangle, positive inside, its inverse-depth plane, and the
+/// pixel box it may cover.
 struct Setup {
-    edges: [[f32; 3]; 3],
-    depth: [f32; 3],
+    edges: [Linear; 3],
+    depth: Linear,
     bounds: [usize; 4],
 }
 
@@ -39,94 +61,102 @@ impl Setup {
             return None;
         }
         let (b, c, area) = if area < 0.0 { (c, b, -area) } else { (b, c, area) };
-        let edge = |p: [f32; 3], q: [f32; 3]| [-(q[1] - p[1]), q[0] - p[0], (q[1] - p[1]) * p[0] - (q[0] - p[0]) * p[1]];
-        // Opposite corners: edge b→c weighs a, c→a weighs b, a→b weighs c.
-        let edges = [edge(b, c), edge(c, a), edge(a, b)];
-        let mut depth = [0.0; 3];
-        for (e, corner) in edges.iter().zip([a, b, c]) {
-            for k in 0..3 {
-                depth[k] += e[k] * corner[2] / area;
-            }
-        }
-        let xs = [a[0], b[0], c[0]];
-        let ys = [a[1], b[1], c[1]];
         let lo = |v: [f32; 3]| v.iter().copied().fold(f32::INFINITY, f32::min).floor().max(0.0) as usize;
         let hi = |v: [f32; 3], n: usize| (v.iter().copied().fold(f32::NEG_INFINITY, f32::max).ceil().max(0.0) as usize).min(n);
+        let (xs, ys) = ([a[0], b[0], c[0]], [a[1], b[1], c[1]]);
         let bounds = [lo(xs), hi(xs, width), lo(ys), hi(ys, height)];
-        (bounds[0] < bounds[1] && bounds[2] < bounds[3]).then_some(Setup { edges, depth, bounds })
-    }
-
-    #[inline(always)]
-    fn at(&self, x: f32, y: f32) -> ([f32; 3], f32) {
-        let e = self.edges.map(|e| e[0] * x + e[1] * y + e[2]);
-        (e, self.depth[0] * x + self.depth[1] * y + self.depth[2])
+        if bounds[0] >= bounds[1] || bounds[2] >= bounds[3] {
+            return None;
+        }
+        let (x0, y0) = (bounds[0] as f32, bounds[2] as f32);
+        let edge = |p: [f32; 3], q: [f32; 3]| {
+            let (dx, dy) = (-(q[1] - p[1]), q[0] - p[0]);
+            Linear { dx, dy, at_origin: dx * (x0 - p[0]) + dy * (y0 - p[1]) }
+        };
+        // Opposite corners: edge b→c weighs a, c→a weighs b, a→b weighs c.
+        let edges = [edge(b, c), edge(c, a), edge(a, b)];
+        let weigh = |f: fn(&Linear) -> f32| edges.iter().zip([a, b, c]).map(|(e, corner)| f(e) * corner[2]).sum::<f32>() / area;
+        let depth = Linear { dx: weigh(|e| e.dx), dy: weigh(|e| e.dy), at_origin: weigh(|e| e.at_origin) };
+        Some(Setup { edges, depth, bounds })
     }
 }
 
-/// The 4× multisampled visibility buffer: per sample, the nearest inverse depth and triangle.
+/// The 4× multisampled visibility buffer: per sample, the nearest inverse depth and triangle,
+/// the samples of a pixel side by side.
 pub struct Visibility {
     pub width: usize,
     pub height: usize,
     pub inverse_depth: Vec<f32>,
     pub id: Vec<u32>,
+    /// The pixel box drawn in since the last clear: x from, x to, y from, y to.
+    pub drawn: [usize; 4],
 }
 
 impl Visibility {
     pub fn new(width: usize, height: usize) -> Self {
         let n = width * height * SAMPLES.len();
-        Visibility { width, height, inverse_depth: vec![0.0; n], id: vec![SKY; n] }
+        Visibility { width, height, inverse_depth: vec![0.0; n], id: vec![EMPTY; n], drawn: [width, 0, height, 0] }
     }
 
-    /// Starts a frame: the ground plane where `ground` (its inverse depth as a plane
-    /// a·x + b·y + c in screen space) is above `far`, else the sky.
-    pub fn clear(&mut self, ground: Option<[f32; 3]>, far: f32) {
-        let Some(g) = ground else {
-            self.inverse_depth.fill(0.0);
-            self.id.fill(SKY);
-            return;
-        };
-        for y in 0..self.height {
-            let row = y * self.width * 4;
-            for (s, o) in SAMPLES.iter().enumerate() {
-                let start = g[1] * (y as f32 + o[1]) + g[2] + g[0] * o[0];
-                for x in 0..self.width {
-                    let i = row + x * 4 + s;
-                    let v = start + g[0] * x as f32;
-                    (self.inverse_depth[i], self.id[i]) = if v > far { (v, GROUND) } else { (0.0, SKY) };
-                }
-            }
+    /// Starts a frame: empties what the last one drew.
+    pub fn clear(&mut self) {
+        let [x0, x1, y0, y1] = self.drawn;
+        for y in y0..y1 {
+            let row = (y * self.width + x0) * 4..(y * self.width + x1) * 4;
+            self.inverse_depth[row.clone()].fill(0.0);
+            self.id[row].fill(EMPTY);
         }
+        self.drawn = [self.width, 0, self.height, 0];
     }
 
     pub fn triangle(&mut self, t: &ScreenTriangle, id: u32, cull: Cull) {
         let Some(s) = Setup::new(t, cull, self.width, self.height) else { return };
         let [x0, x1, y0, y1] = s.bounds;
+        grow(&mut self.drawn, s.bounds);
+        let offsets = s.edges.map(|e| e.spread(SAMPLES));
+        let depth_offsets = s.depth.spread(SAMPLES);
         for y in y0..y1 {
-            for x in x0..x1 {
-                let base = (y * self.width + x) * 4;
-                for (k, o) in SAMPLES.iter().enumerate() {
-                    let (e, iz) = s.at(x as f32 + o[0], y as f32 + o[1]);
-                    if e[0] >= 0.0 && e[1] >= 0.0 && e[2] >= 0.0 && iz > self.inverse_depth[base + k] {
-                        self.inverse_depth[base + k] = iz;
-                        self.id[base + k] = id;
-                    }
+            let fy = (y - y0) as f32;
+            let rows = s.edges.map(|e| e.row(fy));
+            let depth_row = s.depth.row(fy);
+            let span = (y * self.width + x0) * 4..(y * self.width + x1) * 4;
+            let pixels = self.inverse_depth[span.clone()].chunks_exact_mut(4).zip(self.id[span].chunks_exact_mut(4));
+            // Branch-free over the four samples, so that they go through the vector unit together.
+            for (i, (depth, ids)) in pixels.enumerate() {
+                let fx = i as f32;
+                let e: [f32; 3] = std::array::from_fn(|k| rows[k] + s.edges[k].dx * fx);
+                let z = depth_row + s.depth.dx * fx;
+                for k in 0..4 {
+                    let inside = (e[0] + offsets[0][k] >= 0.0) & (e[1] + offsets[1][k] >= 0.0) & (e[2] + offsets[2][k] >= 0.0);
+                    let zk = z + depth_offsets[k];
+                    let nearer = inside & (zk > depth[k]);
+                    depth[k] = if nearer { zk } else { depth[k] };
+                    ids[k] = if nearer { id } else { ids[k] };
                 }
             }
         }
     }
 }
 
+/// Widens a box (x from, x to, y from, y to) to hold another.
+fn grow(b: &mut [usize; 4], by: [usize; 4]) {
+    *b = [b[0].min(by[0]), b[1].max(by[1]), b[2].min(by[2]), b[3].max(by[3])];
+}
+
 /// A single-sampled depth map (a shadow map): per texel the largest "nearness", a value linear
 /// in screen space that grows towards the viewer (inverse depth, or minus depth for an
-/// orthographic view), and the texel rectangle anything was drawn in.
+/// orthographic view), and the texel box anything was drawn in.
 pub struct DepthMap {
+    /// Texels a side: a multiple of 4, so that rows are drawn four texels at a time.
     pub size: usize,
     pub nearness: Vec<f32>,
     pub drawn: [usize; 4],
 }
 
 impl DepthMap {
+    /// A map of at least `size` texels a side.
     pub fn new(size: usize) -> Self {
+        let size = size.max(4).next_multiple_of(4);
         DepthMap { size, nearness: vec![f32::NEG_INFINITY; size * size], drawn: [size, 0, size, 0] }
     }
 
@@ -135,23 +165,29 @@ impl DepthMap {
         self.drawn = [self.size, 0, self.size, 0];
     }
 
-    pub fn triangle(&mut self, t: &ScreenTriangle) {
-        let Some(s) = Setup::new(t, Cull::None, self.size, self.size) else { return };
+    pub fn triangle(&mut self, t: &ScreenTriangle, cull: Cull) {
+        let Some(s) = Setup::new(t, cull, self.size, self.size) else { return };
         let [x0, x1, y0, y1] = s.bounds;
-        let d = &mut self.drawn;
-        (d[0], d[1], d[2], d[3]) = (d[0].min(x0), d[1].max(x1), d[2].min(y0), d[3].max(y1));
+        grow(&mut self.drawn, s.bounds);
+        // Whole groups of four texels from the one holding x0: those outside the triangle's
+        // box are outside its edges too.
+        let (from, to) = (x0 & !3, x1.next_multiple_of(4));
+        let start = (from as f32 - x0 as f32) + 0.5;
         for y in y0..y1 {
-            for x in x0..x1 {
-                let (e, near) = s.at(x as f32 + 0.5, y as f32 + 0.5);
-                let i = y * self.size + x;
-                if e[0] >= 0.0 && e[1] >= 0.0 && e[2] >= 0.0 && near > self.nearness[i] {
-                    self.nearness[i] = near;
+            let fy = (y - y0) as f32 + 0.5;
+            let rows = s.edges.map(|e| e.row(fy));
+            let depth_row = s.depth.row(fy);
+            for (i, texels) in self.nearness[y * self.size + from..y * self.size + to].chunks_exact_mut(4).enumerate() {
+                for (k, texel) in texels.iter_mut().enumerate() {
+                    let fx = start + (4 * i + k) as f32;
+                    let inside = (rows[0] + s.edges[0].dx * fx >= 0.0) & (rows[1] + s.edges[1].dx * fx >= 0.0) & (rows[2] + s.edges[2].dx * fx >= 0.0);
+                    let near = depth_row + s.depth.dx * fx;
+                    *texel = if inside & (near > *texel) { near } else { *texel };
                 }
             }
         }
     }
 }
-
 /// Clips a triangle in camera space (z forward) against the plane z = `near`: none, one or
 /// two triangles, as corner lists.
 pub fn clip_near(corners: [[f64; 3]; 3], near: f64) -> Vec<[[f64; 3]; 3]> {
@@ -184,14 +220,12 @@ mod tests {
     #[test]
     fn a_triangle_covers_its_area_in_samples_whichever_way_it_winds() {
         let mut v = Visibility::new(64, 64);
-        v.clear(None, 0.0);
         // Counter-clockwise as seen (screen y down): the front.
         let front = [[4.0, 60.0, 1.0], [60.0, 60.0, 1.0], [4.0, 4.0, 1.0]];
         v.triangle(&front, 7, Cull::Back);
         let area = 56.0 * 56.0 / 2.0;
         assert!((covered(&v, 7) as f64 / 4.0 - area).abs() < 56.0, "{} samples", covered(&v, 7));
         let mut back = Visibility::new(64, 64);
-        back.clear(None, 0.0);
         back.triangle(&[front[0], front[2], front[1]], 7, Cull::Back);
         assert_eq!(covered(&back, 7), 0, "the back face is culled");
         back.triangle(&[front[0], front[2], front[1]], 7, Cull::None);
@@ -201,12 +235,11 @@ mod tests {
     #[test]
     fn the_nearer_triangle_wins_and_shared_edges_leave_no_gap() {
         let mut v = Visibility::new(32, 32);
-        v.clear(None, 0.0);
         let far = [[0.0, 32.0, 0.5], [32.0, 32.0, 0.5], [32.0, 0.0, 0.5]];
         let far2 = [[0.0, 32.0, 0.5], [32.0, 0.0, 0.5], [0.0, 0.0, 0.5]];
         v.triangle(&far, 1, Cull::None);
         v.triangle(&far2, 2, Cull::None);
-        assert_eq!(covered(&v, SKY), 0, "two triangles tiling the square cover every sample");
+        assert_eq!(covered(&v, EMPTY), 0, "two triangles tiling the square cover every sample");
         let near = [[8.0, 24.0, 1.0], [24.0, 24.0, 1.0], [8.0, 8.0, 1.0]];
         v.triangle(&near, 3, Cull::None);
         let before = covered(&v, 3);
@@ -216,12 +249,13 @@ mod tests {
     }
 
     #[test]
-    fn the_ground_plane_fills_below_its_horizon() {
-        let mut v = Visibility::new(16, 16);
-        // Inverse depth falling to zero at row 8.
-        v.clear(Some([0.0, 0.1, -0.8]), 0.0);
-        assert!(v.id[..16 * 8 * 4].iter().all(|&i| i == SKY));
-        assert!(v.id[16 * 9 * 4..].iter().all(|&i| i == GROUND));
+    fn clearing_empties_what_was_drawn() {
+        let mut v = Visibility::new(32, 32);
+        v.triangle(&[[3.0, 20.0, 1.0], [20.0, 20.0, 1.0], [3.0, 5.0, 1.0]], 4, Cull::None);
+        assert_eq!(v.drawn, [3, 20, 5, 20]);
+        v.clear();
+        assert_eq!(covered(&v, EMPTY), 32 * 32 * 4);
+        assert!(v.inverse_depth.iter().all(|&z| z == 0.0));
     }
 
     #[test]
@@ -238,11 +272,16 @@ mod tests {
     #[test]
     fn a_depth_map_keeps_the_nearest_and_where_it_drew() {
         let mut m = DepthMap::new(16);
-        m.triangle(&[[0.0, 0.0, -2.0], [16.0, 0.0, -2.0], [0.0, 16.0, -2.0]]);
-        m.triangle(&[[0.0, 0.0, -1.0], [8.0, 0.0, -1.0], [0.0, 8.0, -1.0]]);
+        m.triangle(&[[0.0, 0.0, -2.0], [16.0, 0.0, -2.0], [0.0, 16.0, -2.0]], Cull::None);
+        m.triangle(&[[0.0, 0.0, -1.0], [8.0, 0.0, -1.0], [0.0, 8.0, -1.0]], Cull::None);
         assert_eq!(m.nearness[16 + 1], -1.0);
         assert_eq!(m.nearness[12 * 16 + 1], -2.0);
         assert_eq!(m.nearness[15 * 16 + 15], f32::NEG_INFINITY);
         assert_eq!(m.drawn, [0, 16, 0, 16]);
+        // Drawn four texels at a time from a box that starts between two groups of four.
+        let mut m = DepthMap::new(16);
+        m.triangle(&[[5.0, 2.0, 1.0], [15.0, 2.0, 1.0], [5.0, 12.0, 1.0]], Cull::None);
+        let row = &m.nearness[3 * 16..4 * 16];
+        assert_eq!((row[4], row[5], row[12], row[14]), (f32::NEG_INFINITY, 1.0, 1.0, f32::NEG_INFINITY));
     }
 }

@@ -25,6 +25,14 @@ pub struct Texture {
     pub texels: Vec<[f32; 3]>,
 }
 
+/// Down to the integer below (f32::floor is a libm call on baseline x86-64, and this one
+/// vectorizes).
+#[inline(always)]
+pub fn floor(v: f32) -> i32 {
+    let i = v as i32;
+    i - (i as f32 > v) as i32
+}
+
 /// sRGB-encoded 0–1 to linear light.
 pub fn srgb_to_linear(c: f32) -> f32 {
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
@@ -103,6 +111,28 @@ impl Default for Lights {
     }
 }
 
+impl Lights {
+    pub fn cone(&self) -> SpotCone {
+        SpotCone { outer: self.spot_outer_degrees.to_radians().cos() as f32, inner: self.spot_inner_degrees.to_radians().cos() as f32 }
+    }
+}
+
+/// The spot light's cone, by the cosines of its outer and inner angles.
+#[derive(Clone, Copy, Debug)]
+pub struct SpotCone {
+    outer: f32,
+    inner: f32,
+}
+
+impl SpotCone {
+    /// 0 outside the cone (an angle's cosine below `outer`), 1 inside `inner`, smooth between.
+    #[inline(always)]
+    pub fn strength(&self, cos: f32) -> f32 {
+        let t = ((cos - self.outer) / (self.inner - self.outer)).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    }
+}
+
 /// The ground plane and what lies beyond it.
 #[derive(Clone, Debug)]
 pub struct Stage {
@@ -127,18 +157,6 @@ impl Default for Stage {
 }
 
 impl Stage {
-    pub fn ground_albedo(&self, x: f64, y: f64) -> [f32; 3] {
-        // Rounding towards zero, then down for negatives: f64::floor is a libm call on
-        // baseline x86-64.
-        let floor = |v: f64| {
-            let i = v as i64;
-            i - ((i as f64) > v) as i64
-        };
-        let per_tile = 1.0 / self.tile_size;
-        let (i, j) = (floor(x * per_tile), floor(y * per_tile));
-        self.tiles[(i + j).rem_euclid(2) as usize]
-    }
-
     /// The sky in a direction of the given elevation (its sine).
     pub fn sky(&self, up: f32) -> [f32; 3] {
         let t = up.clamp(0.0, 1.0).sqrt();

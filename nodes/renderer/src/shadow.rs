@@ -2,129 +2,159 @@
 //! along the directional light and a perspective map from the spot light, each looked up with
 //! a 3-texel box filter (percentage-closer filtering) for soft edges.
 
-use nalgebra::{Point3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3};
 
-use crate::raster::DepthMap;
-use crate::scene::{Pose, Surface};
-
-#[derive(Clone, Copy, Debug)]
-enum Projection {
-    /// Texels per metre across the light's view, and the depth origin.
-    Orthographic { scale: f64 },
-    /// Focal length in texels.
-    Perspective { focal: f64 },
-}
+use crate::raster::{Cull, DepthMap};
+use crate::scene::{floor, Pose, Surface};
 
 /// A light's view of the body and the depth map drawn from it.
 pub struct ShadowMap {
-    rotation: Rotation3<f64>,
-    origin: Point3<f64>,
-    projection: Projection,
+    /// World point (homogeneous) to texel x and y and depth; for a perspective map the
+    /// first two are multiplied by the depth.
+    to_map: Matrix3x4<f32>,
+    perspective: bool,
     /// Metres of depth the lookup forgives, against acne on lit surfaces.
-    bias: f64,
+    bias: f32,
     pub map: DepthMap,
 }
 
 impl ShadowMap {
     pub fn new(size: usize) -> Self {
-        ShadowMap { rotation: Rotation3::identity(), origin: Point3::origin(), projection: Projection::Orthographic { scale: 1.0 }, bias: 0.0, map: DepthMap::new(size) }
+        ShadowMap { to_map: Matrix3x4::zeros(), perspective: false, bias: 0.0, map: DepthMap::new(size) }
     }
 
-    fn look(&mut self, origin: Point3<f64>, forward: Vector3<f64>) {
+    /// Looks from `origin` along `forward`; `scale` turns metres across the view (or, for a
+    /// perspective map, the tangent of the angle off its axis) into texels.
+    fn look(&mut self, origin: Point3<f64>, forward: Vector3<f64>, scale: f64, perspective: bool) {
         let side = if forward.z.abs() > 0.99 { Vector3::x() } else { Vector3::z() };
         let right = forward.cross(&side).normalize();
         let down = forward.cross(&right);
-        self.rotation = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]));
-        self.origin = origin;
+        let half = self.map.size as f64 / 2.0;
+        // Rows: texel x and y (times the depth, when perspective), and the depth.
+        let (x, y) = if perspective { (right * scale + forward * half, down * scale + forward * half) } else { (right * scale, down * scale) };
+        let rows = [x, y, forward];
+        let offsets = [if perspective { 0.0 } else { half }, if perspective { 0.0 } else { half }, 0.0];
+        self.to_map = Matrix3x4::from_fn(|r, c| if c < 3 { rows[r][c] as f32 } else { (offsets[r] - rows[r].dot(&origin.coords)) as f32 });
+        self.perspective = perspective;
     }
 
-    /// Texel x, y and nearness (see [`DepthMap`]) of a world point, and its depth.
-    #[inline]
-    fn to_map(&self, p: &Point3<f64>) -> ([f64; 3], f64) {
-        let c = self.rotation * (p - self.origin);
-        let half = self.map.size as f64 / 2.0;
-        match self.projection {
-            Projection::Orthographic { scale } => ([half + scale * c.x, half + scale * c.y, -c.z], c.z),
-            Projection::Perspective { focal } => ([half + focal * c.x / c.z, half + focal * c.y / c.z, 1.0 / c.z], c.z),
+    /// Texel x, y and depth of a world point.
+    #[inline(always)]
+    fn project(&self, p: &Point3<f32>) -> [f32; 3] {
+        let m = self.to_map * p.to_homogeneous();
+        if self.perspective {
+            [m.x / m.z, m.y / m.z, m.z]
+        } else {
+            m.into()
         }
     }
 
     /// The nearness (see [`DepthMap`]) of a point at `depth`: a texel shadows a point iff its
     /// nearness is above the point's, so the lookup compares nearness and converts once.
-    fn nearness_at(&self, depth: f64) -> f32 {
-        match self.projection {
-            Projection::Orthographic { .. } => -depth as f32,
-            Projection::Perspective { .. } => (1.0 / depth) as f32,
+    #[inline(always)]
+    fn nearness_at(&self, depth: f32) -> f32 {
+        if self.perspective {
+            1.0 / depth
+        } else {
+            -depth
         }
     }
 
     /// Aims an orthographic map along `direction` at the body within `radius` of `centre`.
     pub fn directional(&mut self, direction: Vector3<f64>, centre: Point3<f64>, radius: f64) {
-        self.look(centre - direction * (radius + 1.0), direction);
         let scale = self.map.size as f64 / (2.0 * radius);
-        self.projection = Projection::Orthographic { scale };
-        self.bias = 2.0 / scale;
+        self.look(centre - direction * (radius + 1.0), direction, scale, false);
+        self.bias = (2.0 / scale) as f32;
     }
 
     /// Aims a perspective map from `eye` at the body within `radius` of `centre`.
     pub fn spot(&mut self, eye: Point3<f64>, centre: Point3<f64>, radius: f64) {
         let axis = centre - eye;
         let distance = axis.norm();
-        self.look(eye, axis / distance);
         let half_angle = (radius / distance).clamp(0.01, 0.99).asin();
         let focal = self.map.size as f64 / 2.0 / half_angle.tan();
-        self.projection = Projection::Perspective { focal };
-        self.bias = 2.0 * distance / focal;
+        self.look(eye, axis / distance, focal, true);
+        self.bias = (2.0 * distance / focal) as f32;
     }
 
+    /// Draws the faces turned to the light: of a closed body, those are the nearest to it.
     pub fn draw(&mut self, surface: &Surface, pose: &Pose) {
         self.map.clear();
-        let projected: Vec<[f32; 3]> = pose.positions.iter().map(|p| self.to_map(&p.cast()).0.map(|v| v as f32)).collect();
+        let projected: Vec<[f32; 3]> = pose.positions.iter().map(|p| self.project(p)).map(|[x, y, depth]| [x, y, self.nearness_at(depth)]).collect();
         for t in &surface.triangles {
-            self.map.triangle(&t.map(|i| projected[i as usize]));
+            self.map.triangle(&t.map(|i| projected[i as usize]), Cull::Back);
         }
     }
 
     /// How much of the light reaches `p` (0 in shadow, 1 lit), filtered over 3 × 3 texels.
     /// `normal` moves the lookup off the surface, so that a surface does not shadow itself.
-    pub fn light_at(&self, p: &Point3<f64>, normal: &Vector3<f64>) -> f32 {
+    #[inline]
+    pub fn light_at(&self, p: &Point3<f32>, normal: &Vector3<f32>) -> f32 {
         let m = &self.map;
-        let ([x, y, _], depth) = self.to_map(&(p + normal * self.bias));
+        let [x, y, depth] = self.project(&(p + normal * self.bias));
         if depth - self.bias <= 0.0 {
             return 1.0;
         }
         // The 4 × 4 texels from floor(x − 1.5), floor(y − 1.5) miss everything drawn: most
         // lookups end here, so before rounding.
         let (u, v) = (x - 1.5, y - 1.5);
-        let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
-        if u < x0 - 3.0 || u >= x1 || v < y0 - 3.0 || v >= y1 {
+        let [x0, x1, y0, y1] = m.drawn.map(|v| v as f32);
+        if !(u >= x0 - 3.0 && u < x1 && v >= y0 - 3.0 && v < y1) {
             return 1.0;
         }
-        // Down to the integer below (f64::floor is a libm call on baseline x86-64).
-        let floor = |v: f64| {
-            let i = v as i64 as f64;
-            i - (i > v) as i64 as f64
-        };
         let (bx, by) = (floor(u), floor(v));
-        let (fx, fy) = ((u - bx) as f32, (v - by) as f32);
-        let weights = |f: f32| [1.0 - f, 1.0, 1.0, f];
-        let (wx, wy) = (weights(fx), weights(fy));
+        let (fx, fy) = (u - bx as f32, v - by as f32);
+        let (wx, wy) = ([1.0 - fx, 1.0, 1.0, fx], [1.0 - fy, 1.0, 1.0, fy]);
         // Nearer than the point (less the bias) shadows it; empty texels hold -∞.
         let blocking = self.nearness_at(depth - self.bias);
-        let (bx, by) = (bx as i64, by as i64);
-        let size = m.size as i64;
+        let size = m.size as i32;
         let mut lit = 0.0;
-        for (j, wy) in wy.iter().enumerate() {
-            let ty = by + j as i64;
-            for (i, wx) in wx.iter().enumerate() {
-                let tx = bx + i as i64;
-                let outside = tx < 0 || ty < 0 || tx >= size || ty >= size;
-                if outside || m.nearness[(ty * size + tx) as usize] <= blocking {
-                    lit += wx * wy;
+        if bx >= 0 && by >= 0 && bx + 4 <= size && by + 4 <= size {
+            for (j, wy) in wy.iter().enumerate() {
+                let start = (by as usize + j) * m.size + bx as usize;
+                let row: &[f32; 4] = m.nearness[start..start + 4].try_into().expect("four texels");
+                lit += wy * (0..4).map(|i| if row[i] <= blocking { wx[i] } else { 0.0 }).sum::<f32>();
+            }
+        } else {
+            // At the map's border: texels outside it are lit.
+            for (j, wy) in wy.iter().enumerate() {
+                for (i, wx) in wx.iter().enumerate() {
+                    let (tx, ty) = (bx + i as i32, by + j as i32);
+                    let outside = tx < 0 || ty < 0 || tx >= size || ty >= size;
+                    if outside || m.nearness[(ty * size + tx) as usize] <= blocking {
+                        lit += wx * wy;
+                    }
                 }
             }
         }
         (lit / 9.0).min(1.0)
+    }
+
+    /// The box (x from, x to, y from, y to) on the horizontal plane at `height` outside which
+    /// [`Self::light_at`] finds the plane lit; None where that is not bounded.
+    pub fn footprint(&self, height: f32) -> Option<[f32; 4]> {
+        let m = &self.map;
+        if m.drawn[0] >= m.drawn[1] {
+            return Some([f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY]);
+        }
+        // The plane's points (x, y, 1) to the map's (x, y, 1), up to scale, and back.
+        let lifted = Point3::new(0.0, 0.0, height + self.bias).to_homogeneous();
+        let rows = |r: usize| Vector3::new(self.to_map[(r, 0)], self.to_map[(r, 1)], (self.to_map.row(r) * lifted)[0]);
+        let plane_to_map = Matrix3::from_rows(&[rows(0).transpose(), rows(1).transpose(), if self.perspective { rows(2).transpose() } else { Vector3::z().transpose() }]);
+        let back = plane_to_map.cast::<f64>().try_inverse()?;
+        // The texels a lookup can read, and half a texel more.
+        let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
+        let mut b = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
+        for (x, y) in [(x0 - 2.0, y0 - 2.0), (x1 + 2.0, y0 - 2.0), (x0 - 2.0, y1 + 2.0), (x1 + 2.0, y1 + 2.0)] {
+            let p = back * Vector3::new(x, y, 1.0);
+            let (px, py) = ((p.x / p.z) as f32, (p.y / p.z) as f32);
+            // A corner whose ray meets the plane behind the light: the region reaches the horizon.
+            if !(px.is_finite() && py.is_finite()) || self.project(&Point3::new(px, py, height + self.bias))[2] <= 0.0 {
+                return None;
+            }
+            b = [b[0].min(px), b[1].max(px), b[2].min(py), b[3].max(py)];
+        }
+        Some(b)
     }
 }
 
@@ -150,7 +180,7 @@ mod tests {
                 s.directional(-Vector3::z(), Point3::new(0.0, 0.0, 0.5), 1.0);
             }
             s.draw(&surface, &pose);
-            let light = |x: f64, z: f64| s.light_at(&Point3::new(x, 0.1, z), &up);
+            let light = |x: f32, z: f32| s.light_at(&Point3::new(x, 0.1, z), &up);
             assert!(light(0.0, 0.0) < 1e-6, "under the plate (spot: {from_spot})");
             assert!(light(0.6, 0.0) > 1.0 - 1e-6, "beside it");
             assert!(light(0.1, 1.0) > 1.0 - 1e-6, "its own lit face");
@@ -160,6 +190,20 @@ mod tests {
                 let edge = light(0.25, 0.0);
                 assert!((0.2..0.8).contains(&edge), "{edge} at the edge");
             }
+            // The floor is lit outside the footprint, and the footprint is not all the floor.
+            let [x0, x1, y0, y1] = s.footprint(0.0).expect("a bounded footprint");
+            assert!(x0 > -1.0 && x1 < 1.0 && y0 > -1.0 && y1 < 1.0, "footprint {:?}", [x0, x1, y0, y1]);
+            let mut shaded_inside = 0;
+            for i in 0..200 {
+                for j in 0..200 {
+                    let (x, y) = (-1.0 + i as f32 * 0.01, -1.0 + j as f32 * 0.01);
+                    let lit = s.light_at(&Point3::new(x, y, 0.0), &up);
+                    let inside = (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
+                    assert!(inside || lit == 1.0, "{lit} at ({x}, {y}), outside {:?}", [x0, x1, y0, y1]);
+                    shaded_inside += (lit < 1.0) as usize;
+                }
+            }
+            assert!(shaded_inside > 100);
         }
     }
 

@@ -1,0 +1,158 @@
+//! The ground plane as one view sees it: where a pixel's ray meets it, its checkerboard, and
+//! its light. A row of pixels is shaded in branch-free f32 loops that the compiler turns into
+//! vector code; only the pixels inside a shadow map's footprint look the map up.
+
+use nalgebra::{Point3, Vector3};
+
+use crate::camera::Camera;
+use crate::scene::{floor, Lights, SpotCone, Stage};
+use crate::shadow::ShadowMap;
+
+/// The ground ends this far away (in inverse depth: 1/80 m).
+const FAR: f32 = 1.0 / 80.0;
+
+/// What a view needs of the scene to shade its ground.
+pub struct GroundLights<'a> {
+    pub lights: &'a Lights,
+    pub stage: &'a Stage,
+    pub sun: &'a ShadowMap,
+    pub spot: &'a ShadowMap,
+    pub spot_eye: Point3<f32>,
+    pub cone: SpotCone,
+}
+
+pub struct GroundView<'a> {
+    scene: &'a GroundLights<'a>,
+    /// A pixel's ray in the world, unnormalized: origin + along_x · x + along_y · y.
+    origin: Vector3<f32>,
+    along_x: Vector3<f32>,
+    along_y: Vector3<f32>,
+    eye: Point3<f32>,
+    /// The ground's height less the eye's (negative).
+    drop: f32,
+    /// The ground's inverse depth, a·x + b·y + c in pixels.
+    plane: [f32; 3],
+    per_tile: f32,
+    /// The sun's Lambert term on the ground, times its colour.
+    sun: [f32; 3],
+    /// Where each map may shadow the ground (x from, x to, y from, y to); empty without shadows.
+    footprints: [[f32; 4]; 2],
+}
+
+/// One row's ground points and colours at the pixel centres, side by side per quantity.
+#[derive(Default)]
+pub struct GroundRow {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    pub colour: [Vec<f32>; 3],
+}
+
+const NOWHERE: [f32; 4] = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
+const EVERYWHERE: [f32; 4] = [f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY];
+
+impl<'a> GroundView<'a> {
+    /// None when the camera is not above the ground.
+    pub fn new(scene: &'a GroundLights<'a>, camera: &Camera) -> Option<Self> {
+        let k = &camera.intrinsics;
+        let eye = camera.eye();
+        let ground = scene.stage.ground_height;
+        if eye.z <= ground {
+            return None;
+        }
+        let to_world = camera.world_to_camera.rotation.to_rotation_matrix().inverse();
+        let m = to_world.matrix();
+        let (along_x, along_y) = (m.column(0) / k.fx, m.column(1) / k.fy);
+        let origin = m.column(2) - along_x * k.cx - along_y * k.cy;
+        // Inverse depth is the ray's camera z (1) over its length to the plane.
+        let h = ground - eye.z;
+        let plane = [along_x.z / h, along_y.z / h, origin.z / h].map(|v| v as f32);
+        let l = scene.lights;
+        let sun = l.sun_colour.map(|c| c * (-l.sun_direction.z).max(0.0) as f32);
+        let footprint = |map: &ShadowMap| map.footprint(ground as f32).unwrap_or(EVERYWHERE);
+        let footprints = if l.shadows { [footprint(scene.sun), footprint(scene.spot)] } else { [NOWHERE; 2] };
+        Some(GroundView {
+            scene,
+            origin: origin.cast(),
+            along_x: along_x.cast(),
+            along_y: along_y.cast(),
+            eye: eye.cast(),
+            drop: h as f32,
+            plane,
+            per_tile: (1.0 / scene.stage.tile_size) as f32,
+            sun,
+            footprints,
+        })
+    }
+
+    /// Whether the ground is seen at a point of the screen, and is nearer than `inverse_depth`.
+    #[inline(always)]
+    pub fn covers(&self, x: f32, y: f32, inverse_depth: f32) -> bool {
+        let [a, b, c] = self.plane;
+        let g = a * x + b * y + c;
+        g > FAR && g >= inverse_depth
+    }
+
+    /// Where the ray through a point of the screen meets the ground.
+    #[inline(always)]
+    fn meet(&self, x: f32, y: f32) -> (f32, f32) {
+        let d = self.origin + self.along_x * x + self.along_y * y;
+        let t = self.drop / d.z;
+        (self.eye.x + d.x * t, self.eye.y + d.y * t)
+    }
+
+    /// The colour at a ground point, unshadowed: branch-free, for vector loops.
+    #[inline(always)]
+    fn lit(&self, x: f32, y: f32, sun: f32, spot: f32) -> [f32; 3] {
+        let [dark, light] = self.scene.stage.tiles;
+        let odd = ((floor(x * self.per_tile) + floor(y * self.per_tile)) & 1) as f32;
+        let l = self.scene.lights;
+        let (to_x, to_y, up) = (self.scene.spot_eye.x - x, self.scene.spot_eye.y - y, self.scene.spot_eye.z - self.scene.stage.ground_height as f32);
+        let cos = up / (to_x * to_x + to_y * to_y + up * up).sqrt();
+        let spot = spot * self.scene.cone.strength(cos) * cos.max(0.0);
+        std::array::from_fn(|k| (dark[k] + (light[k] - dark[k]) * odd) * (l.sky_ambient[k] + self.sun[k] * sun + l.spot_colour[k] * spot))
+    }
+
+    /// The colour at a ground point, shadows included.
+    #[inline]
+    fn shaded(&self, x: f32, y: f32) -> [f32; 3] {
+        let inside = |b: [f32; 4]| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3];
+        let p = Point3::new(x, y, self.scene.stage.ground_height as f32);
+        let up = Vector3::z();
+        let [sun, spot] = [(self.scene.sun, self.footprints[0]), (self.scene.spot, self.footprints[1])].map(|(map, b)| if inside(b) { map.light_at(&p, &up) } else { 1.0 });
+        self.lit(x, y, sun, spot)
+    }
+
+    /// The ground's colour at one point of the screen.
+    pub fn at(&self, x: f32, y: f32) -> [f32; 3] {
+        let (gx, gy) = self.meet(x, y);
+        self.shaded(gx, gy)
+    }
+
+    /// Shades a row of pixel centres; false, and nothing shaded, when the row sees no ground.
+    pub fn row(&self, y: usize, width: usize, row: &mut GroundRow) -> bool {
+        let y = y as f32 + 0.5;
+        if !(self.covers(0.5, y, 0.0) || self.covers(width as f32 - 0.5, y, 0.0)) {
+            return false;
+        }
+        for v in [&mut row.x, &mut row.y].into_iter().chain(&mut row.colour) {
+            v.resize(width, 0.0);
+        }
+        for (x, (gx, gy)) in row.x.iter_mut().zip(&mut row.y).enumerate() {
+            (*gx, *gy) = self.meet(x as f32 + 0.5, y);
+        }
+        let [r, g, b] = &mut row.colour;
+        for ((((x, y), r), g), b) in row.x.iter().zip(&row.y).zip(r.iter_mut()).zip(g.iter_mut()).zip(b.iter_mut()) {
+            [*r, *g, *b] = self.lit(*x, *y, 1.0, 1.0);
+        }
+        let [sun, spot] = self.footprints;
+        let may_shade = |x: f32, y: f32| [sun, spot].iter().any(|b| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]);
+        for i in 0..width {
+            let (x, y) = (row.x[i], row.y[i]);
+            if may_shade(x, y) {
+                let c = self.shaded(x, y);
+                (0..3).for_each(|k| row.colour[k][i] = c[k]);
+            }
+        }
+        true
+    }
+}
