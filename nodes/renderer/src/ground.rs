@@ -32,11 +32,39 @@ pub struct GroundView<'a> {
     drop: f32,
     /// The ground's inverse depth, a·x + b·y + c in pixels.
     plane: [f32; 3],
-    per_tile: f32,
-    /// The sun's Lambert term on the ground, times its colour.
-    sun: [f32; 3],
+    light: Light,
     /// Where each map may shadow the ground (x from, x to, y from, y to); empty without shadows.
     footprints: [[f32; 4]; 2],
+}
+
+/// The ground's tiles and light, copied out of the scene so that loops over a row read them
+/// from registers (through references they might alias the row being written).
+#[derive(Clone, Copy)]
+struct Light {
+    tiles: [[f32; 3]; 2],
+    per_tile: f32,
+    ambient: [f32; 3],
+    /// The sun's Lambert term on the ground, times its colour.
+    sun: [f32; 3],
+    spot: [f32; 3],
+    /// The spot's position relative to the ground below it.
+    spot_above: [f32; 3],
+    cone: SpotCone,
+}
+
+impl Light {
+    /// The colour at a ground point, its two lights reaching it by these fractions: branch-free,
+    /// for vector loops.
+    #[inline(always)]
+    fn colour(&self, x: f32, y: f32, sun: f32, spot: f32) -> [f32; 3] {
+        let [dark, light] = self.tiles;
+        let odd = ((floor(x * self.per_tile) + floor(y * self.per_tile)) & 1) as f32;
+        let [sx, sy, up] = self.spot_above;
+        let (to_x, to_y) = (sx - x, sy - y);
+        let cos = up / (to_x * to_x + to_y * to_y + up * up).sqrt();
+        let spot = spot * self.cone.strength(cos) * cos.max(0.0);
+        std::array::from_fn(|k| (dark[k] + (light[k] - dark[k]) * odd) * (self.ambient[k] + self.sun[k] * sun + self.spot[k] * spot))
+    }
 }
 
 /// One row's ground points and colours at the pixel centres, side by side per quantity.
@@ -67,7 +95,15 @@ impl<'a> GroundView<'a> {
         let h = ground - eye.z;
         let plane = [along_x.z / h, along_y.z / h, origin.z / h].map(|v| v as f32);
         let l = scene.lights;
-        let sun = l.sun_colour.map(|c| c * (-l.sun_direction.z).max(0.0) as f32);
+        let light = Light {
+            tiles: scene.stage.tiles,
+            per_tile: (1.0 / scene.stage.tile_size) as f32,
+            ambient: l.sky_ambient,
+            sun: l.sun_colour.map(|c| c * (-l.sun_direction.z).max(0.0) as f32),
+            spot: l.spot_colour,
+            spot_above: [scene.spot_eye.x, scene.spot_eye.y, scene.spot_eye.z - ground as f32],
+            cone: scene.cone,
+        };
         let footprint = |map: &ShadowMap| map.footprint(ground as f32).unwrap_or(EVERYWHERE);
         let footprints = if l.shadows { [footprint(scene.sun), footprint(scene.spot)] } else { [NOWHERE; 2] };
         Some(GroundView {
@@ -78,8 +114,7 @@ impl<'a> GroundView<'a> {
             eye: eye.cast(),
             drop: h as f32,
             plane,
-            per_tile: (1.0 / scene.stage.tile_size) as f32,
-            sun,
+            light,
             footprints,
         })
     }
@@ -92,24 +127,23 @@ impl<'a> GroundView<'a> {
         g > FAR && g >= inverse_depth
     }
 
+    /// Per pixel of row `y`, which of its samples see the ground (bit s for sample s), were
+    /// there no body.
+    pub fn coverage(&self, y: usize, samples: &[[f32; 2]; 4], bits: &mut [u8]) {
+        let [a, b, c] = self.plane;
+        let rows = samples.map(|o| a * o[0] + b * (y as f32 + o[1]) + c);
+        for (x, bits) in bits.iter_mut().enumerate() {
+            let g = a * x as f32;
+            *bits = (0..4).map(|s| ((g + rows[s] > FAR) as u8) << s).sum();
+        }
+    }
+
     /// Where the ray through a point of the screen meets the ground.
     #[inline(always)]
     fn meet(&self, x: f32, y: f32) -> (f32, f32) {
         let d = self.origin + self.along_x * x + self.along_y * y;
         let t = self.drop / d.z;
         (self.eye.x + d.x * t, self.eye.y + d.y * t)
-    }
-
-    /// The colour at a ground point, unshadowed: branch-free, for vector loops.
-    #[inline(always)]
-    fn lit(&self, x: f32, y: f32, sun: f32, spot: f32) -> [f32; 3] {
-        let [dark, light] = self.scene.stage.tiles;
-        let odd = ((floor(x * self.per_tile) + floor(y * self.per_tile)) & 1) as f32;
-        let l = self.scene.lights;
-        let (to_x, to_y, up) = (self.scene.spot_eye.x - x, self.scene.spot_eye.y - y, self.scene.spot_eye.z - self.scene.stage.ground_height as f32);
-        let cos = up / (to_x * to_x + to_y * to_y + up * up).sqrt();
-        let spot = spot * self.scene.cone.strength(cos) * cos.max(0.0);
-        std::array::from_fn(|k| (dark[k] + (light[k] - dark[k]) * odd) * (l.sky_ambient[k] + self.sun[k] * sun + l.spot_colour[k] * spot))
     }
 
     /// The colour at a ground point, shadows included.
@@ -119,7 +153,7 @@ impl<'a> GroundView<'a> {
         let p = Point3::new(x, y, self.scene.stage.ground_height as f32);
         let up = Vector3::z();
         let [sun, spot] = [(self.scene.sun, self.footprints[0]), (self.scene.spot, self.footprints[1])].map(|(map, b)| if inside(b) { map.light_at(&p, &up) } else { 1.0 });
-        self.lit(x, y, sun, spot)
+        self.light.colour(x, y, sun, spot)
     }
 
     /// The ground's colour at one point of the screen.
@@ -137,12 +171,15 @@ impl<'a> GroundView<'a> {
         for v in [&mut row.x, &mut row.y].into_iter().chain(&mut row.colour) {
             v.resize(width, 0.0);
         }
-        for (x, (gx, gy)) in row.x.iter_mut().zip(&mut row.y).enumerate() {
-            (*gx, *gy) = self.meet(x as f32 + 0.5, y);
+        let (xs, ys) = (&mut row.x[..width], &mut row.y[..width]);
+        for i in 0..width {
+            (xs[i], ys[i]) = self.meet(i as f32 + 0.5, y);
         }
         let [r, g, b] = &mut row.colour;
-        for ((((x, y), r), g), b) in row.x.iter().zip(&row.y).zip(r.iter_mut()).zip(g.iter_mut()).zip(b.iter_mut()) {
-            [*r, *g, *b] = self.lit(*x, *y, 1.0, 1.0);
+        let (r, g, b) = (&mut r[..width], &mut g[..width], &mut b[..width]);
+        let light = self.light;
+        for i in 0..width {
+            [r[i], g[i], b[i]] = light.colour(xs[i], ys[i], 1.0, 1.0);
         }
         let [sun, spot] = self.footprints;
         let may_shade = |x: f32, y: f32| [sun, spot].iter().any(|b| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]);

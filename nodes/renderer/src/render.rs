@@ -17,6 +17,8 @@ const BODY_SHININESS: i32 = 24;
 /// What a sample sees where no triangle is: the sky (no triangle has these ids).
 const SKY: u32 = EMPTY;
 const GROUND: u32 = EMPTY - 1;
+/// Every sample of a pixel, as bits.
+const ALL_SAMPLES: u8 = 0b1111;
 
 pub struct Renderer {
     pub lights: Lights,
@@ -104,6 +106,23 @@ struct Shared<'a> {
     to_srgb8: &'a [u8],
 }
 
+/// One view's frame in the making.
+struct View<'a> {
+    vis: &'a Visibility,
+    ground: Option<&'a GroundView<'a>>,
+    in_camera: &'a [Vector3<f32>],
+    inverse_focal: [f32; 2],
+    principal: [f32; 2],
+    eye: Point3<f32>,
+}
+
+impl View<'_> {
+    /// The ray through a point of the screen, in camera coordinates (z = 1).
+    fn ray(&self, x: f32, y: f32) -> Vector3<f32> {
+        Vector3::new((x - self.principal[0]) * self.inverse_focal[0], (y - self.principal[1]) * self.inverse_focal[1], 1.0)
+    }
+}
+
 /// What a point of the body looks like: where it is and how it reflects.
 struct Material {
     position: Point3<f32>,
@@ -133,65 +152,94 @@ impl Shared<'_> {
         let ground = GroundView::new(self.scene, camera);
         let mut ground_row = GroundRow::default();
         let eye: Point3<f32> = camera.eye().cast();
-        let (ifx, ify) = ((1.0 / k.fx) as f32, (1.0 / k.fy) as f32);
-        let (cx, cy) = (k.cx as f32, k.cy as f32);
-        let ray_in_camera = |x: f32, y: f32| Vector3::new((x - cx) * ifx, (y - cy) * ify, 1.0);
         let to_world = camera.world_to_camera.rotation.to_rotation_matrix().inverse().matrix().cast::<f32>();
+        let view = View { vis, ground: ground.as_ref(), in_camera: &in_camera, inverse_focal: [1.0 / k.fx, 1.0 / k.fy].map(|f| f as f32), principal: [k.cx as f32, k.cy as f32], eye };
+        let width = k.width;
         let [x0, x1, y0, y1] = vis.drawn;
-        let mut rgb = vec![0u8; k.width * k.height * 3];
-        for (y, out) in rgb.chunks_exact_mut(k.width * 3).enumerate() {
+        let mut ground_bits = vec![0u8; width];
+        let mut linear: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; width]);
+        let mut rgb = vec![0u8; width * k.height * 3];
+        for (y, out) in rgb.chunks_exact_mut(width * 3).enumerate() {
             // The sky by the elevation at the row's centre: a gradient needs no more.
-            let centre = to_world * ray_in_camera(cx, y as f32 + 0.5);
+            let centre = to_world * view.ray(view.principal[0], y as f32 + 0.5);
             let sky = self.scene.stage.sky(centre.z / centre.norm());
-            let has_ground = ground.as_ref().is_some_and(|g| g.row(y, k.width, &mut ground_row));
-            let body_rows = (y0..y1).contains(&y);
-            for (x, out) in out.chunks_exact_mut(3).enumerate() {
-                let base = (y * k.width + x) * 4;
-                let body = body_rows && (x0..x1).contains(&x);
-                // Each sample: the body where it is nearer than the ground, else the ground
-                // where that is seen, else the sky.
-                let seen: [u32; 4] = std::array::from_fn(|s| {
-                    let (id, depth) = if body { (vis.id[base + s], vis.inverse_depth[base + s]) } else { (EMPTY, 0.0) };
-                    let (sx, sy) = (x as f32 + SAMPLES[s][0], y as f32 + SAMPLES[s][1]);
-                    match &ground {
-                        Some(g) if g.covers(sx, sy, depth) => GROUND,
-                        _ => id,
-                    }
-                });
-                let colour = if seen.iter().all(|&s| s == seen[0]) {
-                    match seen[0] {
-                        SKY => sky,
-                        GROUND if has_ground => std::array::from_fn(|c| ground_row.colour[c][x]),
-                        _ => self.sample(seen[0], x as f32 + 0.5, y as f32 + 0.5, &sky, ground.as_ref(), &in_camera, &ray_in_camera, &eye),
+            let has_ground = ground.as_ref().is_some_and(|g| g.row(y, width, &mut ground_row));
+            match &ground {
+                Some(g) => g.coverage(y, &SAMPLES, &mut ground_bits),
+                None => ground_bits.fill(0),
+            }
+            // First as if there were no body and every pixel were all ground or all sky...
+            for (k, linear) in linear.iter_mut().enumerate() {
+                if has_ground {
+                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[k]).zip(&ground_bits) {
+                        *l = if *bits == ALL_SAMPLES { *g } else { sky[k] };
                     }
                 } else {
-                    // An edge: each surface seen shaded once, at the first of its samples.
-                    let mut colour = [0.0f32; 3];
-                    for s in 0..4 {
-                        if seen[..s].contains(&seen[s]) {
-                            continue;
-                        }
-                        let weight = seen[s..].iter().filter(|&&t| t == seen[s]).count() as f32 / 4.0;
-                        let c = self.sample(seen[s], x as f32 + SAMPLES[s][0], y as f32 + SAMPLES[s][1], &sky, ground.as_ref(), &in_camera, &ray_in_camera, &eye);
-                        (0..3).for_each(|k| colour[k] += weight * c[k]);
-                    }
-                    colour
-                };
-                for (o, c) in out.iter_mut().zip(colour) {
-                    *o = self.to_srgb8[(c.clamp(0.0, 1.0) * (LUT_SIZE - 1) as f32) as usize];
+                    linear.fill(sky[k]);
                 }
+            }
+            // ...then the body's box and the horizon's pixels, sample by sample.
+            let body_row = (y0..y1).contains(&y);
+            for (x, &bits) in ground_bits.iter().enumerate() {
+                let body = body_row && (x0..x1).contains(&x);
+                if body || (bits != 0 && bits != ALL_SAMPLES) {
+                    let centre_ground = has_ground.then(|| std::array::from_fn(|k| ground_row.colour[k][x]));
+                    let c = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
+                    (0..3).for_each(|k| linear[k][x] = c[k]);
+                }
+            }
+            let srgb = |l: f32| self.to_srgb8[((l * (LUT_SIZE - 1) as f32) as usize).min(LUT_SIZE - 1)];
+            let [r, g, b] = &linear;
+            let (r, g, b) = (&r[..width], &g[..width], &b[..width]);
+            for (x, out) in out.chunks_exact_mut(3).enumerate() {
+                // `as` saturates: negative and NaN to 0.
+                (out[0], out[1], out[2]) = (srgb(r[x]), srgb(g[x]), srgb(b[x]));
             }
         }
         Frame { width: k.width, height: k.height, rgb }
     }
 
-    /// The colour of what a sample sees at a point of the screen.
+    /// A pixel where the body or the horizon is: what each sample sees (the body where it is
+    /// nearer than the ground, else the ground where `ground_bits` says it is seen, else the
+    /// sky), each surface shaded once and weighed by its samples.
     #[allow(clippy::too_many_arguments)]
-    fn sample(&self, seen: u32, x: f32, y: f32, sky: &[f32; 3], ground: Option<&GroundView>, in_camera: &[Vector3<f32>], ray: &impl Fn(f32, f32) -> Vector3<f32>, eye: &Point3<f32>) -> [f32; 3] {
+    fn pixel(&self, view: &View, x: usize, y: usize, ground_bits: u8, body: bool, sky: &[f32; 3], centre_ground: Option<[f32; 3]>) -> [f32; 3] {
+        let base = (y * view.vis.width + x) * 4;
+        let (fx, fy) = (x as f32, y as f32);
+        let seen: [u32; 4] = std::array::from_fn(|s| {
+            let (id, depth) = if body { (view.vis.id[base + s], view.vis.inverse_depth[base + s]) } else { (EMPTY, 0.0) };
+            let ground = ground_bits & (1 << s) != 0 && (id == EMPTY || view.ground.is_some_and(|g| g.covers(fx + SAMPLES[s][0], fy + SAMPLES[s][1], depth)));
+            if ground {
+                GROUND
+            } else {
+                id
+            }
+        });
+        if seen.iter().all(|&s| s == seen[0]) {
+            return match (seen[0], centre_ground) {
+                (GROUND, Some(c)) => c,
+                (seen, _) => self.sample(view, seen, fx + 0.5, fy + 0.5, sky),
+            };
+        }
+        // An edge: each surface seen shaded once, at the first of its samples.
+        let mut colour = [0.0f32; 3];
+        for s in 0..4 {
+            if seen[..s].contains(&seen[s]) {
+                continue;
+            }
+            let weight = seen[s..].iter().filter(|&&t| t == seen[s]).count() as f32 / 4.0;
+            let c = self.sample(view, seen[s], fx + SAMPLES[s][0], fy + SAMPLES[s][1], sky);
+            (0..3).for_each(|k| colour[k] += weight * c[k]);
+        }
+        colour
+    }
+
+    /// The colour of what a sample sees at a point of the screen.
+    fn sample(&self, view: &View, seen: u32, x: f32, y: f32, sky: &[f32; 3]) -> [f32; 3] {
         match seen {
             SKY => *sky,
-            GROUND => ground.expect("the ground is seen").at(x, y),
-            id => self.surface_point(id as usize, in_camera, &ray(x, y)).map_or([0.0; 3], |m| self.shade(&m, eye)),
+            GROUND => view.ground.expect("the ground is seen").at(x, y),
+            id => self.surface_point(id as usize, view.in_camera, &view.ray(x, y)).map_or([0.0; 3], |m| self.shade(&m, &view.eye)),
         }
     }
 

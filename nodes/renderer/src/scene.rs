@@ -17,12 +17,14 @@ pub struct Surface {
     pub specular: f32,
 }
 
-/// An RGB texture in linear light.
+/// An RGB texture, kept as its 8-bit sRGB texels (a quarter of the memory of linear f32, which
+/// matters: sampling it waits on memory) and filtered in linear light.
 #[derive(Clone, Debug)]
 pub struct Texture {
     pub width: usize,
     pub height: usize,
-    pub texels: Vec<[f32; 3]>,
+    texels: Vec<[u8; 4]>,
+    to_linear: Box<[f32; 256]>,
 }
 
 /// Down to the integer below (f32::floor is a libm call on baseline x86-64, and this one
@@ -46,19 +48,21 @@ pub fn linear_to_srgb(c: f32) -> f32 {
 impl Texture {
     /// From 8-bit sRGB rows.
     pub fn from_srgb8(width: usize, height: usize, rgb: &[u8]) -> Self {
-        let lut: Vec<f32> = (0..256).map(|v| srgb_to_linear(v as f32 / 255.0)).collect();
-        let texels = rgb.chunks_exact(3).map(|p| [lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]]).collect();
-        Texture { width, height, texels }
+        let to_linear = Box::new(std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)));
+        let texels = rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2], 0]).collect();
+        Texture { width, height, texels, to_linear }
     }
 
     /// Bilinear, clamped at the borders; texel centres at half-integers.
+    #[inline]
     pub fn sample(&self, uv: [f32; 2]) -> [f32; 3] {
-        let x = (uv[0] * self.width as f32 - 0.5).clamp(0.0, self.width as f32 - 1.0);
-        let y = ((1.0 - uv[1]) * self.height as f32 - 0.5).clamp(0.0, self.height as f32 - 1.0);
+        // Not f32::clamp, whose check of its bounds costs here; `as` takes NaN to 0.
+        let x = (uv[0] * self.width as f32 - 0.5).max(0.0).min(self.width as f32 - 1.0);
+        let y = ((1.0 - uv[1]) * self.height as f32 - 0.5).max(0.0).min(self.height as f32 - 1.0);
         let (x0, y0) = (x as usize, y as usize);
         let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
         let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-        let t = |x: usize, y: usize| self.texels[y * self.width + x];
+        let t = |x: usize, y: usize| self.texels[y * self.width + x].map(|v| self.to_linear[v as usize]);
         let (a, b, c, d) = (t(x0, y0), t(x1, y0), t(x0, y1), t(x1, y1));
         std::array::from_fn(|k| (a[k] * (1.0 - fx) + b[k] * fx) * (1.0 - fy) + (c[k] * (1.0 - fx) + d[k] * fx) * fy)
     }
@@ -128,7 +132,8 @@ impl SpotCone {
     /// 0 outside the cone (an angle's cosine below `outer`), 1 inside `inner`, smooth between.
     #[inline(always)]
     pub fn strength(&self, cos: f32) -> f32 {
-        let t = ((cos - self.outer) / (self.inner - self.outer)).clamp(0.0, 1.0);
+        // Not f32::clamp: its check of the bounds keeps loops from vectorizing.
+        let t = ((cos - self.outer) / (self.inner - self.outer)).max(0.0).min(1.0);
         t * t * (3.0 - 2.0 * t)
     }
 }
