@@ -61,8 +61,13 @@ impl Setup {
             return None;
         }
         let (b, c, area) = if area < 0.0 { (c, b, -area) } else { (b, c, area) };
-        let lo = |v: [f32; 3]| v.iter().copied().fold(f32::INFINITY, f32::min).floor().max(0.0) as usize;
-        let hi = |v: [f32; 3], n: usize| (v.iter().copied().fold(f32::NEG_INFINITY, f32::max).ceil().max(0.0) as usize).min(n);
+        // `as` saturates (negative to 0) and floors non-negative values; f32::floor and ceil
+        // are libm calls on baseline x86-64.
+        let lo = |v: [f32; 3]| v[0].min(v[1]).min(v[2]) as usize;
+        let hi = |v: [f32; 3], n: usize| {
+            let (top, below) = (v[0].max(v[1]).max(v[2]), v[0].max(v[1]).max(v[2]) as usize);
+            (below + ((below as f32) < top) as usize).min(n)
+        };
         let (xs, ys) = ([a[0], b[0], c[0]], [a[1], b[1], c[1]]);
         let bounds = [lo(xs), hi(xs, width), lo(ys), hi(ys, height)];
         if bounds[0] >= bounds[1] || bounds[2] >= bounds[3] {

@@ -17,6 +17,8 @@ const BODY_SHININESS: i32 = 24;
 /// What a sample sees where no triangle is: the sky (no triangle has these ids).
 const SKY: u32 = EMPTY;
 const GROUND: u32 = EMPTY - 1;
+/// Samples whose inverse depths differ by less than this factor see one continuous surface.
+const CONTINUOUS: f32 = 1.01;
 /// Every sample of a pixel, as bits.
 const ALL_SAMPLES: u8 = 0b1111;
 
@@ -111,6 +113,8 @@ struct View<'a> {
     vis: &'a Visibility,
     ground: Option<&'a GroundView<'a>>,
     in_camera: &'a [Vector3<f32>],
+    /// Screen x, y and inverse depth per vertex (NaN behind the near plane).
+    projected: &'a [[f32; 3]],
     inverse_focal: [f32; 2],
     principal: [f32; 2],
     eye: Point3<f32>,
@@ -153,7 +157,7 @@ impl Shared<'_> {
         let mut ground_row = GroundRow::default();
         let eye: Point3<f32> = camera.eye().cast();
         let to_world = camera.world_to_camera.rotation.to_rotation_matrix().inverse().matrix().cast::<f32>();
-        let view = View { vis, ground: ground.as_ref(), in_camera: &in_camera, inverse_focal: [1.0 / k.fx, 1.0 / k.fy].map(|f| f as f32), principal: [k.cx as f32, k.cy as f32], eye };
+        let view = View { vis, ground: ground.as_ref(), in_camera: &in_camera, projected: &projected, inverse_focal: [1.0 / k.fx, 1.0 / k.fy].map(|f| f as f32), principal: [k.cx as f32, k.cy as f32], eye };
         let width = k.width;
         let [x0, x1, y0, y1] = vis.drawn;
         let mut ground_bits = vec![0u8; width];
@@ -221,6 +225,16 @@ impl Shared<'_> {
                 (seen, _) => self.sample(view, seen, fx + 0.5, fy + 0.5, sky),
             };
         }
+        // Triangles of one continuous piece of body (nearly the same depth) need no
+        // anti-aliasing between them: one shade, at the centre, of the most-seen triangle.
+        if seen.iter().all(|&s| s < GROUND) {
+            let depth = &view.vis.inverse_depth[base..base + 4];
+            let (near, far) = depth.iter().fold((0.0f32, f32::INFINITY), |(n, f), &d| (n.max(d), f.min(d)));
+            if near < far * CONTINUOUS {
+                let most = (0..4).max_by_key(|&s| seen.iter().filter(|&&t| t == seen[s]).count()).expect("four samples");
+                return self.sample(view, seen[most], fx + 0.5, fy + 0.5, sky);
+            }
+        }
         // An edge: each surface seen shaded once, at the first of its samples.
         let mut colour = [0.0f32; 3];
         for s in 0..4 {
@@ -239,15 +253,15 @@ impl Shared<'_> {
         match seen {
             SKY => *sky,
             GROUND => view.ground.expect("the ground is seen").at(x, y),
-            id => self.surface_point(id as usize, view.in_camera, &view.ray(x, y)).map_or([0.0; 3], |m| self.shade(&m, &view.eye)),
+            id => self.surface_point(view, id as usize, &view.ray(x, y)).map_or([0.0; 3], |m| self.shade(&m, &view.eye)),
         }
     }
 
     /// The body where a camera ray meets triangle `id`, its attributes interpolated with
     /// perspective-correct barycentric weights (from the ray's intersection with the plane).
-    fn surface_point(&self, id: usize, in_camera: &[Vector3<f32>], ray: &Vector3<f32>) -> Option<Material> {
+    fn surface_point(&self, view: &View, id: usize, ray: &Vector3<f32>) -> Option<Material> {
         let t = self.surface.triangles[id];
-        let [a, b, c] = t.map(|i| in_camera[i as usize]);
+        let [a, b, c] = t.map(|i| view.in_camera[i as usize]);
         let (e1, e2) = (b - a, c - a);
         let p = ray.cross(&e2);
         let det = e1.dot(&p);
@@ -267,7 +281,11 @@ impl Shared<'_> {
         let albedo = match &surface.texture {
             Some(texture) => {
                 let uv = [surface.uvs[i], surface.uvs[j], surface.uvs[k]];
-                texture.sample(std::array::from_fn(|c| uv[0][c] * w[0] + uv[1][c] * w[1] + uv[2][c] * w[2]))
+                // The triangle's texels per pixel: its area in the texture over its area on screen.
+                let area = |p: [[f32; 2]; 3]| ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1])).abs();
+                let on_screen = [i, j, k].map(|v| [view.projected[v][0], view.projected[v][1]]);
+                let footprint = area(uv) * (texture.width() * texture.height()) as f32 / area(on_screen);
+                texture.sample(std::array::from_fn(|c| uv[0][c] * w[0] + uv[1][c] * w[1] + uv[2][c] * w[2]), footprint)
             }
             None => std::array::from_fn(|c| surface.colours[i][c] * w[0] + surface.colours[j][c] * w[1] + surface.colours[k][c] * w[2]),
         };

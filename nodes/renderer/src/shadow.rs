@@ -113,7 +113,8 @@ impl ShadowMap {
             for (j, wy) in wy.iter().enumerate() {
                 let start = (by as usize + j) * m.size + bx as usize;
                 let row: &[f32; 4] = m.nearness[start..start + 4].try_into().expect("four texels");
-                lit += wy * (0..4).map(|i| if row[i] <= blocking { wx[i] } else { 0.0 }).sum::<f32>();
+                let w: [f32; 4] = std::array::from_fn(|i| if row[i] <= blocking { wx[i] } else { 0.0 });
+                lit += wy * (w[0] + w[1] + w[2] + w[3]);
             }
         } else {
             // At the map's border: texels outside it are lit.
