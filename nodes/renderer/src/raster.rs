@@ -165,8 +165,12 @@ impl DepthMap {
         DepthMap { size, nearness: vec![f32::NEG_INFINITY; size * size], drawn: [size, 0, size, 0] }
     }
 
+    /// Empties what was drawn.
     pub fn clear(&mut self) {
-        self.nearness.fill(f32::NEG_INFINITY);
+        let [x0, x1, y0, y1] = self.drawn;
+        for y in y0..y1 {
+            self.nearness[y * self.size + x0..y * self.size + x1].fill(f32::NEG_INFINITY);
+        }
         self.drawn = [self.size, 0, self.size, 0];
     }
 

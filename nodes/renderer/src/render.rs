@@ -39,6 +39,7 @@ pub struct Frame {
     pub rgb: Vec<u8>,
 }
 
+/// Entries of the linear-to-sRGB table: a power of two, so that masking bounds an index.
 const LUT_SIZE: usize = 4096;
 
 impl Renderer {
@@ -162,6 +163,7 @@ impl Shared<'_> {
         let [x0, x1, y0, y1] = vis.drawn;
         let mut ground_bits = vec![0u8; width];
         let mut linear: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; width]);
+        let mut indices: [Vec<u16>; 3] = std::array::from_fn(|_| vec![0; width]);
         let mut rgb = vec![0u8; width * k.height * 3];
         for (y, out) in rgb.chunks_exact_mut(width * 3).enumerate() {
             // The sky by the elevation at the row's centre: a gradient needs no more.
@@ -185,18 +187,24 @@ impl Shared<'_> {
             // ...then the body's box and the horizon's pixels, sample by sample.
             let body_row = (y0..y1).contains(&y);
             for (x, &bits) in ground_bits.iter().enumerate() {
-                let body = body_row && (x0..x1).contains(&x);
+                let base = (y * width + x) * 4;
+                let body = body_row && (x0..x1).contains(&x) && vis.id[base..base + 4] != [EMPTY; 4];
                 if body || (bits != 0 && bits != ALL_SAMPLES) {
                     let centre_ground = has_ground.then(|| std::array::from_fn(|k| ground_row.colour[k][x]));
                     let c = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
                     (0..3).for_each(|k| linear[k][x] = c[k]);
                 }
             }
-            let srgb = |l: f32| self.to_srgb8[((l * (LUT_SIZE - 1) as f32) as usize).min(LUT_SIZE - 1)];
-            let [r, g, b] = &linear;
+            // Table indices in a vector loop (max takes NaN to 0), then the table lookups.
+            for (linear, indices) in linear.iter().zip(&mut indices) {
+                for (l, i) in linear.iter().zip(indices.iter_mut()) {
+                    *i = (l * (LUT_SIZE - 1) as f32).max(0.0).min((LUT_SIZE - 1) as f32) as i32 as u16;
+                }
+            }
+            let [r, g, b] = &indices;
             let (r, g, b) = (&r[..width], &g[..width], &b[..width]);
+            let srgb = |i: u16| self.to_srgb8[i as usize & (LUT_SIZE - 1)];
             for (x, out) in out.chunks_exact_mut(3).enumerate() {
-                // `as` saturates: negative and NaN to 0.
                 (out[0], out[1], out[2]) = (srgb(r[x]), srgb(g[x]), srgb(b[x]));
             }
         }

@@ -113,8 +113,9 @@ impl ShadowMap {
             for (j, wy) in wy.iter().enumerate() {
                 let start = (by as usize + j) * m.size + bx as usize;
                 let row: &[f32; 4] = m.nearness[start..start + 4].try_into().expect("four texels");
-                let w: [f32; 4] = std::array::from_fn(|i| if row[i] <= blocking { wx[i] } else { 0.0 });
-                lit += wy * (w[0] + w[1] + w[2] + w[3]);
+                // Written out: std::array::from_fn is not inlined here.
+                let w = |i: usize| if row[i] <= blocking { wx[i] } else { 0.0 };
+                lit += wy * (w(0) + w(1) + w(2) + w(3));
             }
         } else {
             // At the map's border: texels outside it are lit.
