@@ -5,7 +5,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::Camera;
-use crate::scene::{floor, Lights, SpotCone, Stage};
+use crate::scene::{Lights, SpotCone, Stage};
 use crate::shadow::ShadowMap;
 
 /// The ground ends this far away (in inverse depth: 1/80 m).
@@ -58,13 +58,30 @@ impl Light {
     #[inline(always)]
     fn colour(&self, x: f32, y: f32, sun: f32, spot: f32) -> [f32; 3] {
         let [dark, light] = self.tiles;
-        let odd = ((floor(x * self.per_tile) + floor(y * self.per_tile)) & 1) as f32;
+        let odd = odd_sum(floor_small(x * self.per_tile), floor_small(y * self.per_tile));
         let [sx, sy, up] = self.spot_above;
         let (to_x, to_y) = (sx - x, sy - y);
         let cos = up / (to_x * to_x + to_y * to_y + up * up).sqrt();
         let spot = spot * self.cone.strength(cos) * cos.max(0.0);
         std::array::from_fn(|k| (dark[k] + (light[k] - dark[k]) * odd) * (self.ambient[k] + self.sun[k] * sun + self.spot[k] * spot))
     }
+}
+
+/// Adding this to a float under 2^22 in size rounds it to an integer: its last mantissa bit
+/// is then the integer's lowest bit. Unlike `as i32`, which saturates, it vectorizes.
+const ROUND: f32 = 12_582_912.0;
+
+/// Down to an integer, for values under 2^22 in size (tiles within 2,000 km).
+#[inline(always)]
+fn floor_small(v: f32) -> f32 {
+    let nearest = (v + ROUND) - ROUND;
+    nearest - if nearest > v { 1.0 } else { 0.0 }
+}
+
+/// 1 where the sum of two integers (as floats) is odd, else 0.
+#[inline(always)]
+fn odd_sum(a: f32, b: f32) -> f32 {
+    ((a + b + ROUND).to_bits() & 1) as f32
 }
 
 /// One row's ground points and colours at the pixel centres, side by side per quantity.

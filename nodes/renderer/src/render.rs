@@ -195,10 +195,13 @@ impl Shared<'_> {
                     (0..3).for_each(|k| linear[k][x] = c[k]);
                 }
             }
-            // Table indices in a vector loop (max takes NaN to 0), then the table lookups.
+            // Table indices in a vector loop (max takes NaN to 0; adding 2^23 rounds to the
+            // integer in the low mantissa bits, where `as` would saturate, in scalar code),
+            // then the table lookups.
             for (linear, indices) in linear.iter().zip(&mut indices) {
                 for (l, i) in linear.iter().zip(indices.iter_mut()) {
-                    *i = (l * (LUT_SIZE - 1) as f32).max(0.0).min((LUT_SIZE - 1) as f32) as i32 as u16;
+                    let index = (l * (LUT_SIZE - 1) as f32).max(0.0).min((LUT_SIZE - 1) as f32);
+                    *i = ((index + 8_388_608.0).to_bits() & (LUT_SIZE - 1) as u32) as u16;
                 }
             }
             let [r, g, b] = &indices;
