@@ -5,6 +5,8 @@
 //! which triangle is nearest, and shading reads it once per pixel and triangle. The ground is
 //! not drawn into it: it is a plane, compared with the body's depth when the view is shaded.
 
+use wide::f32x4;
+
 /// Sample positions inside a pixel: Direct3D's rotated-grid 4× pattern.
 pub const SAMPLES: [[f32; 2]; 4] = [[0.375, 0.125], [0.875, 0.375], [0.125, 0.625], [0.625, 0.875]];
 
@@ -118,26 +120,27 @@ impl Visibility {
         let Some(s) = Setup::new(t, cull, self.width, self.height) else { return };
         let [x0, x1, y0, y1] = s.bounds;
         grow(&mut self.drawn, s.bounds);
-        let offsets = s.edges.map(|e| e.spread(SAMPLES));
-        let depth_offsets = s.depth.spread(SAMPLES);
+        // A pixel's four samples are the four lanes of a vector.
+        let offsets = s.edges.map(|e| f32x4::new(e.spread(SAMPLES)));
+        let depth_offsets = f32x4::new(s.depth.spread(SAMPLES));
+        let id = f32x4::splat(f32::from_bits(id));
         for y in y0..y1 {
             let fy = (y - y0) as f32;
             let rows = s.edges.map(|e| e.row(fy));
             let depth_row = s.depth.row(fy);
             let span = (y * self.width + x0) * 4..(y * self.width + x1) * 4;
             let pixels = self.inverse_depth[span.clone()].chunks_exact_mut(4).zip(self.id[span].chunks_exact_mut(4));
-            // Branch-free over the four samples, so that they go through the vector unit together.
             for (i, (depth, ids)) in pixels.enumerate() {
                 let fx = i as f32;
-                let e: [f32; 3] = std::array::from_fn(|k| rows[k] + s.edges[k].dx * fx);
-                let z = depth_row + s.depth.dx * fx;
-                for k in 0..4 {
-                    let inside = (e[0] + offsets[0][k] >= 0.0) & (e[1] + offsets[1][k] >= 0.0) & (e[2] + offsets[2][k] >= 0.0);
-                    let zk = z + depth_offsets[k];
-                    let nearer = inside & (zk > depth[k]);
-                    depth[k] = if nearer { zk } else { depth[k] };
-                    ids[k] = if nearer { id } else { ids[k] };
-                }
+                let edge = |k: usize| f32x4::splat(rows[k] + s.edges[k].dx * fx) + offsets[k];
+                let inside = edge(0).simd_ge(f32x4::ZERO) & edge(1).simd_ge(f32x4::ZERO) & edge(2).simd_ge(f32x4::ZERO);
+                let z = f32x4::splat(depth_row + s.depth.dx * fx) + depth_offsets;
+                let (depth, ids): (&mut [f32; 4], &mut [u32; 4]) = (depth.try_into().expect("4 samples"), ids.try_into().expect("4 samples"));
+                let nearest = f32x4::new(*depth);
+                let nearer = inside & z.simd_gt(nearest);
+                *depth = nearer.bitselect(z, nearest).to_array();
+                // The ids go through the float lanes as bits.
+                *ids = nearer.bitselect(id, f32x4::new(ids.map(f32::from_bits))).to_array().map(f32::to_bits);
             }
         }
     }
@@ -181,22 +184,24 @@ impl DepthMap {
         // Whole groups of four texels from the one holding x0: those outside the triangle's
         // box are outside its edges too.
         let (from, to) = (x0 & !3, x1.next_multiple_of(4));
-        let start = (from as f32 - x0 as f32) + 0.5;
+        let start = f32x4::new([0.5, 1.5, 2.5, 3.5]) + f32x4::splat(from as f32 - x0 as f32);
+        let (dx, depth_dx) = (s.edges.map(|e| f32x4::splat(e.dx)), f32x4::splat(s.depth.dx));
         for y in y0..y1 {
             let fy = (y - y0) as f32 + 0.5;
-            let rows = s.edges.map(|e| e.row(fy));
-            let depth_row = s.depth.row(fy);
+            let rows = s.edges.map(|e| f32x4::splat(e.row(fy)));
+            let depth_row = f32x4::splat(s.depth.row(fy));
             for (i, texels) in self.nearness[y * self.size + from..y * self.size + to].chunks_exact_mut(4).enumerate() {
-                for (k, texel) in texels.iter_mut().enumerate() {
-                    let fx = start + (4 * i + k) as f32;
-                    let inside = (rows[0] + s.edges[0].dx * fx >= 0.0) & (rows[1] + s.edges[1].dx * fx >= 0.0) & (rows[2] + s.edges[2].dx * fx >= 0.0);
-                    let near = depth_row + s.depth.dx * fx;
-                    *texel = if inside & (near > *texel) { near } else { *texel };
-                }
+                let fx = start + f32x4::splat(4.0 * i as f32);
+                let inside = (rows[0] + dx[0] * fx).simd_ge(f32x4::ZERO) & (rows[1] + dx[1] * fx).simd_ge(f32x4::ZERO) & (rows[2] + dx[2] * fx).simd_ge(f32x4::ZERO);
+                let near = depth_row + depth_dx * fx;
+                let texels: &mut [f32; 4] = texels.try_into().expect("4 texels");
+                let old = f32x4::new(*texels);
+                *texels = (inside & near.simd_gt(old)).bitselect(near, old).to_array();
             }
         }
     }
 }
+
 /// Clips a triangle in camera space (z forward) against the plane z = `near`: none, one or
 /// two triangles, as corner lists.
 pub fn clip_near(corners: [[f64; 3]; 3], near: f64) -> Vec<[[f64; 3]; 3]> {
