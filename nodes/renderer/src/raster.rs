@@ -159,13 +159,22 @@ pub struct DepthMap {
     pub size: usize,
     pub nearness: Vec<f32>,
     pub drawn: [usize; 4],
+    /// Per block of 4 × 4 texels, the largest nearness, as of the last [`Self::summarize`]:
+    /// a lookup whose point is behind all of a block need not read its texels.
+    pub coarse: Vec<f32>,
 }
 
 impl DepthMap {
     /// A map of at least `size` texels a side.
     pub fn new(size: usize) -> Self {
         let size = size.max(4).next_multiple_of(4);
-        DepthMap { size, nearness: vec![f32::NEG_INFINITY; size * size], drawn: [size, 0, size, 0] }
+        DepthMap { size, nearness: vec![f32::NEG_INFINITY; size * size], drawn: [size, 0, size, 0], coarse: vec![f32::NEG_INFINITY; size * size / 16] }
+    }
+
+    /// The blocks of 4 × 4 texels that hold what was drawn: x from, x to, y from, y to.
+    fn drawn_blocks(&self) -> [usize; 4] {
+        let [x0, x1, y0, y1] = self.drawn;
+        [x0 / 4, x1.div_ceil(4), y0 / 4, y1.div_ceil(4)]
     }
 
     /// Empties what was drawn.
@@ -174,7 +183,23 @@ impl DepthMap {
         for y in y0..y1 {
             self.nearness[y * self.size + x0..y * self.size + x1].fill(f32::NEG_INFINITY);
         }
+        let [bx0, bx1, by0, by1] = self.drawn_blocks();
+        for by in by0..by1 {
+            self.coarse[by * self.size / 4 + bx0..by * self.size / 4 + bx1].fill(f32::NEG_INFINITY);
+        }
         self.drawn = [self.size, 0, self.size, 0];
+    }
+
+    /// Brings [`Self::coarse`] up to date with what was drawn.
+    pub fn summarize(&mut self) {
+        let [bx0, bx1, by0, by1] = self.drawn_blocks();
+        let (size, blocks) = (self.size, self.size / 4);
+        for by in by0..by1 {
+            for bx in bx0..bx1 {
+                let rows = (0..4).map(|j| &self.nearness[(4 * by + j) * size + 4 * bx..][..4]);
+                self.coarse[by * blocks + bx] = rows.flatten().copied().fold(f32::NEG_INFINITY, f32::max);
+            }
+        }
     }
 
     pub fn triangle(&mut self, t: &ScreenTriangle, cull: Cull) {

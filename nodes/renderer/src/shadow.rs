@@ -4,6 +4,8 @@
 
 use nalgebra::{Matrix3, Matrix3x4, Point3, Vector3};
 
+use wide::f32x4;
+
 use crate::raster::{Cull, DepthMap};
 use crate::scene::{floor, Pose, Surface};
 
@@ -84,6 +86,7 @@ impl ShadowMap {
         for t in &surface.triangles {
             self.map.triangle(&t.map(|i| projected[i as usize]), Cull::Back);
         }
+        self.map.summarize();
     }
 
     /// How much of the light reaches `p` (0 in shadow, 1 lit), filtered over 3 × 3 texels.
@@ -110,13 +113,22 @@ impl ShadowMap {
         let size = m.size as i32;
         let mut lit = 0.0;
         if bx >= 0 && by >= 0 && bx + 4 <= size && by + 4 <= size {
+            // Behind nothing in the (up to) 2 × 2 blocks the texels lie in: lit, unread.
+            let (blocks, (cx, cy)) = (m.size / 4, (bx as usize / 4, by as usize / 4));
+            let (cx1, cy1) = ((bx as usize + 3) / 4, (by as usize + 3) / 4);
+            let coarse = |x: usize, y: usize| m.coarse[y * blocks + x];
+            if coarse(cx, cy).max(coarse(cx1, cy)).max(coarse(cx, cy1)).max(coarse(cx1, cy1)) <= blocking {
+                return 1.0;
+            }
+            // A row of four texels is a vector: compared with the point at once, weighed by wx.
+            let (wx4, blocking4) = (f32x4::new(wx), f32x4::splat(blocking));
+            let mut sum = f32x4::ZERO;
             for (j, wy) in wy.iter().enumerate() {
                 let start = (by as usize + j) * m.size + bx as usize;
-                let row: &[f32; 4] = m.nearness[start..start + 4].try_into().expect("four texels");
-                // Written out: std::array::from_fn is not inlined here.
-                let w = |i: usize| if row[i] <= blocking { wx[i] } else { 0.0 };
-                lit += wy * (w(0) + w(1) + w(2) + w(3));
+                let row: [f32; 4] = m.nearness[start..start + 4].try_into().expect("four texels");
+                sum += (f32x4::new(row).simd_le(blocking4) & wx4) * f32x4::splat(*wy);
             }
+            lit = sum.reduce_add();
         } else {
             // At the map's border: texels outside it are lit.
             for (j, wy) in wy.iter().enumerate() {
