@@ -55,6 +55,7 @@ struct Setup {
 }
 
 impl Setup {
+    #[inline]
     fn new(t: &ScreenTriangle, cull: Cull, width: usize, height: usize) -> Option<Setup> {
         let [a, b, c] = *t;
         // Screen y points down, so a front face (counter-clockwise as seen) has negative area.
@@ -82,7 +83,9 @@ impl Setup {
         };
         // Opposite corners: edge b→c weighs a, c→a weighs b, a→b weighs c.
         let edges = [edge(b, c), edge(c, a), edge(a, b)];
-        let weigh = |f: fn(&Linear) -> f32| edges.iter().zip([a, b, c]).map(|(e, corner)| f(e) * corner[2]).sum::<f32>() / area;
+        // Each corner's depth weighed by its edge function (written out: this runs per triangle).
+        let w = [a[2], b[2], c[2]].map(|z| z / area);
+        let weigh = |f: fn(&Linear) -> f32| f(&edges[0]) * w[0] + f(&edges[1]) * w[1] + f(&edges[2]) * w[2];
         let depth = Linear { dx: weigh(|e| e.dx), dy: weigh(|e| e.dy), at_origin: weigh(|e| e.at_origin) };
         Some(Setup { edges, depth, bounds })
     }
