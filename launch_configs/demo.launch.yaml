@@ -11,6 +11,7 @@
 #   videos/*.gif      one animated GIF per view, and videos/contact_sheet.png
 #
 #   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256
+#   a2v launch launch_configs/demo.launch.yaml pace:= rate:=30     (in real time, at 30 Hz)
 launch:
 - arg: {name: out, default: out/demo, description: "folder for the bag and the videos; its bag/ must not exist"}
 - arg: {name: actions, default: "walk,jump,boxing", description: "actions to play in turn, comma-separated"}
@@ -19,6 +20,8 @@ launch:
 - arg: {name: size, default: "512", description: "width and height of each view, in pixels"}
 - arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
+- arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
+- arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
 - arg: {name: marker_rate, default: "1.0", description: "RViz markers of the whole mesh per second of motion (0: none)"}
 
 - node:
@@ -30,7 +33,8 @@ launch:
     - {name: length, value: $(var length)}
     - {name: seed, value: $(var seed)}
     - {name: loop, value: false}
-    - {name: pace, value: /camera/front/camera_info}
+    - {name: rate, value: $(var rate)}
+    - {name: pace, value: $(var pace)}
     # The avatar and the recorder.
     - {name: pace_subscribers, value: 2}
 

@@ -168,6 +168,7 @@ impl SpotCone {
     #[inline(always)]
     pub fn strength(&self, cos: f32) -> f32 {
         // Not f32::clamp: its check of the bounds keeps loops from vectorizing.
+        #[allow(clippy::manual_clamp)]
         let t = ((cos - self.outer) / (self.inner - self.outer)).max(0.0).min(1.0);
         t * t * (3.0 - 2.0 * t)
     }

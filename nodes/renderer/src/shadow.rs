@@ -114,8 +114,8 @@ impl ShadowMap {
         let mut lit = 0.0;
         if bx >= 0 && by >= 0 && bx + 4 <= size && by + 4 <= size {
             // Behind nothing in the (up to) 2 × 2 blocks the texels lie in: lit, unread.
-            let (blocks, (cx, cy)) = (m.size / 4, (bx as usize / 4, by as usize / 4));
-            let (cx1, cy1) = ((bx as usize + 3) / 4, (by as usize + 3) / 4);
+            let (first, last) = ((bx as usize, by as usize), (bx as usize + 3, by as usize + 3));
+            let (blocks, (cx, cy), (cx1, cy1)) = (m.size / 4, (first.0 / 4, first.1 / 4), (last.0 / 4, last.1 / 4));
             let coarse = |x: usize, y: usize| m.coarse[y * blocks + x];
             if coarse(cx, cy).max(coarse(cx1, cy)).max(coarse(cx, cy1)).max(coarse(cx1, cy1)) <= blocking {
                 return 1.0;
