@@ -8,7 +8,8 @@
 # for each frame's images before the next (pace), so nothing is dropped however slow the
 # render, and the graph stops when the clips end, leaving under `out`:
 #   bag/              the rosbag2 bag (joint states, tf, meshes, images, camera infos, logs)
-#   videos/*.gif      one animated GIF per view, and videos/contact_sheet.png
+#   videos/           a video per view (MP4 where ffmpeg is installed, else GIF), and
+#                     videos/contact_sheet.png
 #
 #   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256
 #   a2v launch launch_configs/demo.launch.yaml pace:= rate:=30     (in real time, at 30 Hz)
@@ -19,6 +20,7 @@ launch:
 - arg: {name: seed, default: "0", description: "seed of the first clip"}
 - arg: {name: size, default: "512", description: "width and height of each view, in pixels"}
 - arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
+- arg: {name: video, default: auto, description: "videos: mp4 (through ffmpeg), gif, or auto (mp4 where ffmpeg runs, else gif)"}
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
 - arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
 - arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
@@ -51,6 +53,7 @@ launch:
     param:
     - {name: size, value: $(var size)}
     - {name: compression, value: $(var compression)}
+    - {name: video, value: $(var video)}
     - {name: output, value: $(var out)/videos}
 
 - node:

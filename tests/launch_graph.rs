@@ -88,7 +88,7 @@ const VIEWS: [&str; 4] = ["front", "left", "back", "right"];
 /// (one skin colour, which the checks can tell from sky and ground); returns the output folder.
 fn run_demo(domain: u16, length: usize, extra: &[&str]) -> PathBuf {
     let out = scratch_dir("demo").join("out");
-    let args = [format!("out:={}", out.display()), "actions:=walk,jump".into(), format!("length:={length}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into()];
+    let args = [format!("out:={}", out.display()), "actions:=walk,jump".into(), format!("length:={length}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into(), "video:=gif".into()];
     let run = a2v(domain).args(["--threads", "1", "launch"]).args(extra).arg(repo("launch_configs/demo.launch.yaml")).args(args).output().unwrap();
     assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
     out

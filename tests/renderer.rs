@@ -39,7 +39,7 @@ fn renders_the_avatars_meshes_from_four_cameras_stamped_alike_and_writes_videos(
     );
     let size = format!("size:={SIZE}");
     let output = format!("output:={}", video.display());
-    let mut renderer = a2v(domain).args(["run", "renderer", "--ros-args", "-p", &size, "-p", "compression:=png", "-p", &output]).stderr(Stdio::piped()).spawn().unwrap();
+    let mut renderer = a2v(domain).args(["run", "renderer", "--ros-args", "-p", &size, "-p", "compression:=png", "-p", "video:=gif", "-p", &output]).stderr(Stdio::piped()).spawn().unwrap();
     // The untextured template in its one skin colour, so that the test can tell body pixels.
     let mut avatar = a2v(domain).args(["run", "avatar", "--ros-args", "-p", "avatar:=template", "-p", "resolution:=3pc", "-p", "marker_rate:=0.0"]).stderr(Stdio::piped()).spawn().unwrap();
     let mut generator = a2v(domain).args(["--threads", "1", "run", "motion_generator", "--ros-args", "-p", "action:=walk", "-p", "length:=400"]).stderr(Stdio::piped()).spawn().unwrap();

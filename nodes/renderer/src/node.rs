@@ -11,7 +11,7 @@ use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
 use a2v_msgs::sensor_msgs::{CameraInfo, CompressedImage, Image};
 use a2v_msgs::std_msgs::Header;
 use a2v_msgs::tf2_msgs::TFMessage;
-use anyhow::{Context as _, Result};
+use anyhow::{bail, Context as _, Result};
 use futures::{FutureExt as _, StreamExt};
 use a2v_graph::Publisher;
 
@@ -19,7 +19,7 @@ use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
 use crate::render::{Frame, Renderer};
 use crate::ros::{self, Compression};
 use crate::scene::{Lights, Stage, Surface};
-use crate::video::{to_image, ContactSheet, Gif};
+use crate::video::{ffmpeg_runs, to_image, ContactSheet, Video};
 
 pub fn params() -> Vec<ParamSpec> {
     vec![
@@ -32,8 +32,10 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("threads", 0i64, "render threads (0: one per core)"),
         ParamSpec::new("compression", "", "also publish image_raw/compressed: png, jpeg or jpeg:QUALITY (empty: no)"),
         ParamSpec::new("frame_prefix", "", "prefix of the cameras' optical frame names on /tf"),
-        ParamSpec::new("output", "", "folder for a GIF per view and contact_sheet.png, written when the node stops (empty: none)"),
-        ParamSpec::new("video_fps", 20.0, "frame rate of the GIFs"),
+        ParamSpec::new("output", "", "folder for a video per view and contact_sheet.png, finished when the node stops (empty: none)"),
+        ParamSpec::new("video", "auto", "video format: mp4 (H.264 through ffmpeg), gif, or auto (mp4 where ffmpeg runs, else gif)"),
+        ParamSpec::new("ffmpeg", "ffmpeg", "the ffmpeg program for mp4"),
+        ParamSpec::new("video_fps", 20.0, "frame rate of the videos"),
         ParamSpec::new("sheet_every", 6i64, "the contact sheet shows every Nth frame"),
     ]
 }
@@ -43,7 +45,7 @@ struct View {
     image: Publisher<Image>,
     info: Publisher<CameraInfo>,
     compressed: Option<Publisher<CompressedImage>>,
-    gif: Option<Gif>,
+    video: Option<Video>,
 }
 
 /// The latched body, and its size (from its first mesh) that the cameras frame.
@@ -75,19 +77,25 @@ pub async fn run(mut node: Node) -> Result<()> {
     let stage = Stage { ground_height: p.f64("ground_height"), ..Stage::default() };
     let mut renderer = Renderer::new(Lights { shadows: p.bool("shadows"), ..Lights::default() }, stage, shadow_map, threads);
     let prefix = p.str("frame_prefix").to_owned();
+    let ffmpeg = match (p.str("video"), ffmpeg_runs(p.str("ffmpeg"))) {
+        ("mp4", false) => bail!("video mp4: {:?} does not run (install ffmpeg, or set the ffmpeg parameter)", p.str("ffmpeg")),
+        ("mp4" | "auto", true) => Some(p.str("ffmpeg").to_owned()),
+        ("gif" | "auto", _) => None,
+        (other, _) => bail!("video {other:?}: expected mp4, gif or auto"),
+    };
 
     let mut views = Vec::new();
     for spec in specs {
         let base = format!("camera/{}", spec.name);
-        let gif = match &output {
-            Some(dir) => Some(Gif::create(&dir.join(format!("{}.gif", spec.name)), p.f64("video_fps"))?),
+        let video = match &output {
+            Some(dir) => Some(Video::create(&dir.join(&spec.name), p.f64("video_fps"), ffmpeg.as_deref())?),
             None => None,
         };
         views.push(View {
             image: node.publisher::<Image>(&format!("{base}/image_raw"), qos::reliable())?,
             info: node.publisher::<CameraInfo>(&format!("{base}/camera_info"), qos::reliable())?,
             compressed: compression.map(|_| node.publisher::<CompressedImage>(&format!("{base}/image_raw/compressed"), qos::reliable())).transpose()?,
-            gif,
+            video,
             spec,
         });
     }
@@ -141,7 +149,7 @@ pub async fn run(mut node: Node) -> Result<()> {
                     let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
                     let stamp = mesh.header.stamp.clone();
                     let mut transforms = Vec::new();
-                    for ((view, camera), frame) in views.iter().zip(&cameras).zip(&frames) {
+                    for ((view, camera), frame) in views.iter_mut().zip(&cameras).zip(&frames) {
                         let header = Header { stamp: stamp.clone(), frame_id: ros::optical_frame(&prefix, camera) };
                         view.image.async_publish(ros::image(frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
                         view.info.async_publish(ros::camera_info(camera, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish camera_info: {e:?}"))?;
@@ -149,8 +157,8 @@ pub async fn run(mut node: Node) -> Result<()> {
                             let message = tokio::task::block_in_place(|| ros::compressed(frame, header.clone(), format))?;
                             out.async_publish(message).await.map_err(|e| anyhow::anyhow!("cannot publish a compressed image: {e:?}"))?;
                         }
-                        if let Some(gif) = &view.gif {
-                            gif.push(to_image(frame))?;
+                        if let Some(video) = &mut view.video {
+                            video.push(to_image(frame))?;
                         }
                         transforms.push(ros::camera_transform(camera, Header { stamp: stamp.clone(), frame_id: mesh.header.frame_id.clone() }, header.frame_id));
                     }
@@ -167,9 +175,10 @@ pub async fn run(mut node: Node) -> Result<()> {
     }
     if let Some(dir) = &output {
         for view in views {
-            if let Some(gif) = view.gif {
-                let count = gif.finish()?;
-                node.info(format!("wrote {} ({count} frames)", dir.join(format!("{}.gif", view.spec.name)).display()));
+            if let Some(video) = view.video {
+                let path = video.path().to_owned();
+                let count = video.finish()?;
+                node.info(format!("wrote {} ({count} frames)", path.display()));
             }
         }
         if let Some(sheet) = sheet.filter(|s| !s.is_empty()) {

@@ -1,10 +1,12 @@
-//! Videos and contact sheets of the rendered views: an animated GIF per view, encoded on a
-//! thread of its own as frames arrive (no ffmpeg here), and a PNG grid of every Nth frame ×
-//! the views, as the paper's figures show them.
+//! Videos and contact sheets of the rendered views: a video per view as frames arrive (MP4,
+//! H.264, through ffmpeg where it runs; else an animated GIF, encoded on a thread of its own),
+//! and a PNG grid of every Nth frame × the views, as the paper's figures show them.
 
 use std::fs::File;
 use std::io::BufWriter;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
@@ -16,6 +18,102 @@ use crate::render::Frame;
 
 pub fn to_image(frame: &Frame) -> RgbImage {
     RgbImage::from_raw(frame.width as u32, frame.height as u32, frame.rgb.clone()).expect("a frame holds width × height pixels")
+}
+
+/// A view's video, written while frames come.
+pub enum Video {
+    Mp4(Mp4),
+    Gif(Gif),
+}
+
+/// Whether `program` runs as ffmpeg does (`-version`).
+pub fn ffmpeg_runs(program: &str) -> bool {
+    Command::new(program).arg("-version").stdout(Stdio::null()).stderr(Stdio::null()).status().is_ok_and(|s| s.success())
+}
+
+impl Video {
+    /// `stem`.mp4 through `ffmpeg` when given, else `stem`.gif.
+    pub fn create(stem: &Path, fps: f64, ffmpeg: Option<&str>) -> Result<Self> {
+        Ok(match ffmpeg {
+            Some(program) => Video::Mp4(Mp4::create(&stem.with_extension("mp4"), fps, program)?),
+            None => Video::Gif(Gif::create(&stem.with_extension("gif"), fps)?),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        match self {
+            Video::Mp4(v) => &v.path,
+            Video::Gif(v) => &v.path,
+        }
+    }
+
+    pub fn push(&mut self, image: RgbImage) -> Result<()> {
+        match self {
+            Video::Mp4(v) => v.push(image),
+            Video::Gif(v) => v.push(image),
+        }
+    }
+
+    /// Writes the rest and closes the file; returns the number of frames.
+    pub fn finish(self) -> Result<usize> {
+        match self {
+            Video::Mp4(v) => v.finish(),
+            Video::Gif(v) => v.finish(),
+        }
+    }
+}
+
+/// An MP4 (H.264, yuv420p, which every player takes) that ffmpeg encodes from raw frames piped
+/// to it; ffmpeg starts with the first frame, which sets the size.
+pub struct Mp4 {
+    path: PathBuf,
+    program: String,
+    fps: f64,
+    encoder: Option<(Child, ChildStdin, (u32, u32))>,
+    frames: usize,
+}
+
+impl Mp4 {
+    pub fn create(path: &Path, fps: f64, program: &str) -> Result<Self> {
+        // Fail now, not at the first frame, where the folder cannot be written.
+        File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        Ok(Mp4 { path: path.to_owned(), program: program.to_owned(), fps: fps.clamp(1.0, 240.0), encoder: None, frames: 0 })
+    }
+
+    pub fn push(&mut self, image: RgbImage) -> Result<()> {
+        let size = image.dimensions();
+        if self.encoder.is_none() {
+            let mut child = Command::new(&self.program)
+                .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", &format!("{}x{}", size.0, size.1), "-framerate", &self.fps.to_string(), "-i", "-"])
+                // H.264 in 4:2:0 wants even sizes.
+                .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-preset", "veryfast", "-crf", "18", "-pix_fmt", "yuv420p", "-movflags", "+faststart"])
+                .arg(&self.path)
+                .stdin(Stdio::piped())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .with_context(|| format!("cannot start {} for {}", self.program, self.path.display()))?;
+            let stdin = child.stdin.take().expect("a piped stdin");
+            self.encoder = Some((child, stdin, size));
+        }
+        let (_, stdin, first) = self.encoder.as_mut().expect("started");
+        if size != *first {
+            bail!("{}: a frame of {}×{} in a video of {}×{}", self.path.display(), size.0, size.1, first.0, first.1);
+        }
+        stdin.write_all(image.as_raw()).with_context(|| format!("{} stopped taking frames for {}", self.program, self.path.display()))?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    pub fn finish(self) -> Result<usize> {
+        let Some((child, stdin, _)) = self.encoder else { return Ok(0) };
+        drop(stdin);
+        let out = child.wait_with_output().with_context(|| format!("{} for {}", self.program, self.path.display()))?;
+        if !out.status.success() {
+            bail!("{} could not write {}: {}", self.program, self.path.display(), String::from_utf8_lossy(&out.stderr).trim());
+        }
+        Ok(self.frames)
+    }
 }
 
 /// An animated GIF written while frames come.
@@ -191,6 +289,48 @@ mod tests {
         let errors: Vec<i32> = frame.buffer().pixels().zip(gradient.pixels()).flat_map(|(a, b)| (0..3).map(move |k| (a[k] as i32 - b[k] as i32).abs())).collect();
         let mean = errors.iter().sum::<i32>() as f64 / errors.len() as f64;
         assert!(mean < 1.5 && *errors.iter().max().unwrap() <= 6, "mean error {mean}, largest {}", errors.iter().max().unwrap());
+        std::fs::remove_file(path).unwrap();
+    }
+
+    /// The ffmpeg that set-up installs for the tests (PyPI's imageio-ffmpeg, a static build).
+    fn test_ffmpeg() -> String {
+        let python = std::env::var("A2V_PYTHON").expect("A2V_PYTHON is unset: run scripts/setup.sh and source the env file it prints");
+        let out = Command::new(python).args(["-c", "import imageio_ffmpeg; print(imageio_ffmpeg.get_ffmpeg_exe())"]).output().unwrap();
+        assert!(out.status.success(), "imageio_ffmpeg: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap().trim().to_owned()
+    }
+
+    #[test]
+    fn an_mp4_through_ffmpeg_decodes_to_every_frame_pushed() {
+        let ffmpeg = test_ffmpeg();
+        assert!(ffmpeg_runs(&ffmpeg));
+        assert!(!ffmpeg_runs("/nonexistent/ffmpeg"));
+        let stem = std::env::temp_dir().join(format!("a2v-mp4-{}", std::process::id()));
+        let mut video = Video::create(&stem, 20.0, Some(&ffmpeg)).unwrap();
+        // An odd width: padded to even for H.264.
+        let (width, height) = (33u32, 16u32);
+        for k in 0..6u8 {
+            video.push(RgbImage::from_pixel(width, height, image::Rgb([40 * k, 200 - 30 * k, 90]))).unwrap();
+        }
+        let path = video.path().to_owned();
+        assert_eq!(path.extension().unwrap(), "mp4");
+        assert_eq!(video.finish().unwrap(), 6);
+        // ffmpeg reads it back: six frames of 34 × 16, each its colour within a few levels.
+        let decoded = Command::new(&ffmpeg).args(["-loglevel", "error", "-i"]).arg(&path).args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"]).output().unwrap();
+        assert!(decoded.status.success(), "{}", String::from_utf8_lossy(&decoded.stderr));
+        let frame = 34 * 16 * 3;
+        assert_eq!(decoded.stdout.len(), 6 * frame);
+        for k in 0..6 {
+            let centre = &decoded.stdout[k * frame + (8 * 34 + 16) * 3..][..3];
+            let expected = [40 * k as i32, 200 - 30 * k as i32, 90];
+            assert!((0..3).all(|c| (centre[c] as i32 - expected[c]).abs() <= 6), "frame {k}: {centre:?}, not {expected:?}");
+        }
+        // A frame of another size is refused, naming both.
+        let mut video = Video::create(&stem, 20.0, Some(&ffmpeg)).unwrap();
+        video.push(RgbImage::new(16, 16)).unwrap();
+        let err = video.push(RgbImage::new(8, 8)).unwrap_err().to_string();
+        assert!(err.contains("8×8") && err.contains("16×16"), "{err}");
+        video.finish().unwrap();
         std::fs::remove_file(path).unwrap();
     }
 
