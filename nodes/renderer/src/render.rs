@@ -136,7 +136,9 @@ struct Material {
 }
 
 impl Shared<'_> {
-    fn view(&self, vis: &mut Visibility, camera: &Camera) -> Frame {
+    /// The body's triangles into the visibility buffer; its vertices in camera coordinates and
+    /// on screen (x, y, inverse depth; NaN behind the near plane).
+    fn draw_body(&self, vis: &mut Visibility, camera: &Camera) -> (Vec<Vector3<f32>>, Vec<[f32; 3]>) {
         let k = &camera.intrinsics;
         vis.clear();
         let in_camera: Vec<Vector3<f32>> = self.pose.positions.iter().map(|p| (camera.world_to_camera * p.cast::<f64>()).coords.cast()).collect();
@@ -153,7 +155,12 @@ impl Shared<'_> {
                 }
             }
         }
+        (in_camera, projected)
+    }
 
+    fn view(&self, vis: &mut Visibility, camera: &Camera) -> Frame {
+        let (in_camera, projected) = self.draw_body(vis, camera);
+        let k = &camera.intrinsics;
         let ground = GroundView::new(self.scene, camera);
         let mut ground_row = GroundRow::default();
         let eye: Point3<f32> = camera.eye().cast();
@@ -175,13 +182,13 @@ impl Shared<'_> {
                 None => ground_bits.fill(0),
             }
             // First as if there were no body and every pixel were all ground or all sky...
-            for (k, linear) in linear.iter_mut().enumerate() {
+            for (channel, linear) in linear.iter_mut().enumerate() {
                 if has_ground {
-                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[k]).zip(&ground_bits) {
-                        *l = if *bits == ALL_SAMPLES { *g } else { sky[k] };
+                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[channel]).zip(&ground_bits) {
+                        *l = if *bits == ALL_SAMPLES { *g } else { sky[channel] };
                     }
                 } else {
-                    linear.fill(sky[k]);
+                    linear.fill(sky[channel]);
                 }
             }
             // ...then the body's box and the horizon's pixels, sample by sample.
@@ -190,9 +197,9 @@ impl Shared<'_> {
                 let base = (y * width + x) * 4;
                 let body = body_row && (x0..x1).contains(&x) && vis.id[base..base + 4] != [EMPTY; 4];
                 if body || (bits != 0 && bits != ALL_SAMPLES) {
-                    let centre_ground = has_ground.then(|| std::array::from_fn(|k| ground_row.colour[k][x]));
-                    let c = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
-                    (0..3).for_each(|k| linear[k][x] = c[k]);
+                    let centre_ground = has_ground.then(|| std::array::from_fn(|channel| ground_row.colour[channel][x]));
+                    let colour = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
+                    (0..3).for_each(|channel| linear[channel][x] = colour[channel]);
                 }
             }
             // Table indices in a vector loop (max takes NaN to 0; adding 2^23 rounds to the
