@@ -79,14 +79,14 @@ pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -
     sheet.image().save(picture)?;
     out += &format!("\nThe four views of one frame: {}\n", picture.display());
     if let Some(python) = pyrender {
-        out += &beside_pyrender(python, &surface, pose)?;
+        out += &beside_pyrender(python, &surface, pose, &picture.with_file_name("render_views_pyrender.png"))?;
     }
     Ok(out)
 }
 
 /// Ours and pyrender's on the same frame, views and lights, with vertex colours (pyrender's
 /// textured path needs its own material set-up), in one run.
-fn beside_pyrender(python: &str, surface: &Surface, pose: &Pose) -> Result<String> {
+fn beside_pyrender(python: &str, surface: &Surface, pose: &Pose, picture: &std::path::Path) -> Result<String> {
     let repeats = 10;
     let surface = Surface { texture: None, ..surface.clone() };
     let s = subject(pose);
@@ -129,10 +129,11 @@ fn beside_pyrender(python: &str, surface: &Surface, pose: &Pose) -> Result<Strin
     std::fs::write(dir.join("scene.json"), scene.to_string())?;
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/bench/pyrender_views.py");
     let cores_text = cores.to_string();
-    let run = std::process::Command::new(python).arg(&script).arg(&dir).arg(repeats.to_string()).env("LP_NUM_THREADS", &cores_text).output()?;
+    let run = std::process::Command::new(python).arg(&script).arg(&dir).arg(repeats.to_string()).arg(picture).env("LP_NUM_THREADS", &cores_text).output()?;
     anyhow::ensure!(run.status.success(), "{} failed: {}", script.display(), String::from_utf8_lossy(&run.stderr));
     // Its table rows; PyOpenGL prints other things on the way out.
     String::from_utf8_lossy(&run.stdout).lines().filter(|l| l.starts_with('|')).for_each(|l| out += &format!("{l}\n"));
     let _ = std::fs::remove_dir_all(&dir);
+    out += &format!("\npyrender's shadowed front view: {}\n", picture.display());
     Ok(out)
 }

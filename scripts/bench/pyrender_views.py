@@ -1,11 +1,12 @@
 """pyrender beside `a2v bench render`: the same body, views and lights, on Mesa's llvmpipe.
 
-  pyrender_views.py DIR REPEATS
+  pyrender_views.py DIR REPEATS [PICTURE]
 
 DIR holds what the Rust bench wrote: positions.f32 and normals.f32 (N × 3), triangles.u32
 (M × 3), colours.f32 (N × 3, sRGB 0-1) and scene.json (cameras as intrinsics and OpenGL
 camera-to-world poses, the sun's direction, the spot's position and cone). Prints markdown rows:
-mean milliseconds per frame-set over REPEATS renders, after one warm-up."""
+mean milliseconds per frame-set over REPEATS renders, after one warm-up; with PICTURE, also
+saves the shadowed front view there."""
 import json
 import os
 import sys
@@ -13,8 +14,14 @@ import time
 
 os.environ.setdefault('PYOPENGL_PLATFORM', 'osmesa')
 import numpy as np  # noqa: E402
-from OpenGL.GL.shaders import ShaderValidationError  # noqa: E402
+import OpenGL.GL.shaders  # noqa: E402
 import pyrender  # noqa: E402
+
+# PyOpenGL validates a program as it links it, before pyrender has bound its samplers to
+# texture units (all still 0): Mesa then refuses the shadow program ("active samplers with a
+# different type refer to the same texture image unit"), though it draws correctly once bound.
+_compile = OpenGL.GL.shaders.compileProgram
+OpenGL.GL.shaders.compileProgram = lambda *shaders, **named: _compile(*shaders, **{'validate': False, **named})
 
 folder, repeats = sys.argv[1], int(sys.argv[2])
 load = lambda name, dtype: np.fromfile(os.path.join(folder, name), dtype=dtype).reshape(-1, 3)  # noqa: E731
@@ -25,6 +32,9 @@ scene_spec = json.load(open(os.path.join(folder, 'scene.json')))
 primitive = pyrender.Primitive(positions=positions, normals=normals, indices=triangles, color_0=colours, mode=pyrender.GLTF.TRIANGLES)
 scene = pyrender.Scene(ambient_light=[0.2, 0.22, 0.25], bg_color=[0.6, 0.66, 0.74, 1.0])
 scene.add(pyrender.Mesh([primitive]))
+# The ground, as ours: a plane at z = 0 out to 80 m, grey (our tiles' mean).
+ground = np.array([[-80, -80, 0], [80, -80, 0], [80, 80, 0], [-80, 80, 0]], np.float32)
+scene.add(pyrender.Mesh([pyrender.Primitive(positions=ground, normals=np.tile([0, 0, 1.0], (4, 1)).astype(np.float32), indices=np.array([[0, 1, 2], [0, 2, 3]], np.uint32), color_0=np.full((4, 3), 0.6, np.float32), mode=pyrender.GLTF.TRIANGLES)]))
 
 
 def pose_looking(direction, at):
@@ -50,21 +60,26 @@ size = scene_spec['cameras'][0]['width']
 renderer = pyrender.OffscreenRenderer(size, size)
 
 
+SHADOWS = pyrender.RenderFlags.SHADOWS_DIRECTIONAL | pyrender.RenderFlags.SHADOWS_SPOT
+
+
 def frame_set(views, shadows):
-    flags = pyrender.RenderFlags.SHADOWS_ALL if shadows else pyrender.RenderFlags.NONE
+    # Not SHADOWS_ALL: its point-light shadows declare cube samplers that stay on texture unit 0
+    # beside 2D ones, which Mesa refuses to draw with.
+    flags = SHADOWS if shadows else pyrender.RenderFlags.NONE
     for node in cameras[:views]:
         scene.main_camera_node = node
         renderer.render(scene, flags=flags)
 
 
+if len(sys.argv) > 3:
+    # One shadowed front view as a picture, to see that the shadows are there.
+    scene.main_camera_node = cameras[0]
+    from PIL import Image
+    Image.fromarray(renderer.render(scene, flags=SHADOWS)[0]).save(sys.argv[3])
+
 for views, shadows in [(1, False), (1, True), (4, False), (4, True)]:
-    try:
-        frame_set(views, shadows)
-    except ShaderValidationError as e:
-        # Mesa 22.3 refuses pyrender's shadow program; the reason is in the message.
-        reason = str(e).split("b'")[-1].rstrip("'")
-        print(f"| pyrender 0.1.45, llvmpipe (OSMesa), 4× MSAA | {views} × {size}² | {'yes' if shadows else 'no'} | fails: {reason} | |")
-        continue
+    frame_set(views, shadows)
     start = time.perf_counter()
     for _ in range(repeats):
         frame_set(views, shadows)
