@@ -14,14 +14,8 @@ import time
 
 os.environ.setdefault('PYOPENGL_PLATFORM', 'osmesa')
 import numpy as np  # noqa: E402
-import OpenGL.GL.shaders  # noqa: E402
 import pyrender  # noqa: E402
 
-# PyOpenGL validates a program as it links it, before pyrender has bound its samplers to
-# texture units (all still 0): Mesa then refuses the shadow program ("active samplers with a
-# different type refer to the same texture image unit"), though it draws correctly once bound.
-_compile = OpenGL.GL.shaders.compileProgram
-OpenGL.GL.shaders.compileProgram = lambda *shaders, **named: _compile(*shaders, **{'validate': False, **named})
 
 folder, repeats = sys.argv[1], int(sys.argv[2])
 load = lambda name, dtype: np.fromfile(os.path.join(folder, name), dtype=dtype).reshape(-1, 3)  # noqa: E731
@@ -60,12 +54,13 @@ size = scene_spec['cameras'][0]['width']
 renderer = pyrender.OffscreenRenderer(size, size)
 
 
+# Not SHADOWS_ALL: its point-light shadows declare cube samplers that stay on texture unit 0
+# beside the 2D ones, and Mesa refuses such a program ("active samplers with a different type
+# refer to the same texture image unit").
 SHADOWS = pyrender.RenderFlags.SHADOWS_DIRECTIONAL | pyrender.RenderFlags.SHADOWS_SPOT
 
 
 def frame_set(views, shadows):
-    # Not SHADOWS_ALL: its point-light shadows declare cube samplers that stay on texture unit 0
-    # beside 2D ones, which Mesa refuses to draw with.
     flags = SHADOWS if shadows else pyrender.RenderFlags.NONE
     for node in cameras[:views]:
         scene.main_camera_node = node
