@@ -6,13 +6,14 @@
 # the renderer draws it from the paper's four cameras with a spot and a directional light and
 # their shadows; the recorder writes every topic into a rosbag2 MCAP bag. The generator waits
 # for each frame's images before the next (pace), so nothing is dropped however slow the
-# render, and the graph stops when the clips end, leaving under `out`:
+# render (two frames in flight: the next is deformed while this one renders), and the graph
+# stops when the clips end, leaving under `out`:
 #   bag/              the rosbag2 bag (joint states, tf, meshes, images, camera infos, logs)
 #   videos/           a video per view (MP4 where ffmpeg is installed, else GIF), and
 #                     videos/contact_sheet.png
 #
 #   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256
-#   a2v launch launch_configs/demo.launch.yaml pace:= rate:=30     (in real time, at 30 Hz)
+#   a2v launch launch_configs/demo.launch.yaml pace:= rate:=30 every_mesh:=false   (real time, 30 Hz)
 launch:
 - arg: {name: out, default: out/demo, description: "folder for the bag and the videos; its bag/ must not exist"}
 - arg: {name: actions, default: "walk,jump,boxing", description: "actions to play in turn, comma-separated"}
@@ -24,6 +25,7 @@ launch:
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
 - arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
 - arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
+- arg: {name: every_mesh, default: "true", description: "the renderer draws every mesh in order (paced); false: the newest, as in real time"}
 - arg: {name: marker_rate, default: "1.0", description: "RViz markers of the whole mesh per second of motion (0: none)"}
 
 - node:
@@ -37,6 +39,8 @@ launch:
     - {name: loop, value: false}
     - {name: rate, value: $(var rate)}
     - {name: pace, value: $(var pace)}
+    # The next frame is deformed while this one renders.
+    - {name: pace_window, value: 2}
     # The avatar and the recorder.
     - {name: pace_subscribers, value: 2}
 
@@ -54,6 +58,8 @@ launch:
     - {name: size, value: $(var size)}
     - {name: compression, value: $(var compression)}
     - {name: video, value: $(var video)}
+    # Paced, it is never sent more than it can draw: draw each mesh.
+    - {name: every_mesh, value: $(var every_mesh)}
     - {name: output, value: $(var out)/videos}
 
 - node:

@@ -33,6 +33,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("origin_x", 0.0, "x (m) in world_frame where the motion starts, to stand several skeletons side by side"),
         ParamSpec::new("origin_y", 0.0, "y (m) in world_frame where the motion starts"),
         ParamSpec::new("pace", "", "a sensor_msgs/CameraInfo topic stamped per frame downstream (a renderer's camera_info): each frame waits for the last one's, so that a slower graph loses none; stamps stay on the rate's grid. Empty: real time"),
+        ParamSpec::new("pace_window", 1i64, "with pace: frames in flight downstream; 1 waits for each frame's message before sending the next, 2 sends the next as soon as the one before this one is back (the next is deformed while this one renders; the renderer must then draw every mesh)"),
         ParamSpec::new("pace_subscribers", 1i64, "with pace: joint_states readers to wait for before the first frame (the avatar, a recorder)"),
         ParamSpec::new("linger", 1.0, "seconds to stay after the last clip (loop false), so that what is downstream finishes"),
     ]
@@ -80,6 +81,9 @@ pub async fn run(mut node: Node) -> Result<()> {
         "" => None,
         topic => Some(Pace::new(&mut node, topic, &out, usize::try_from(p.i64("pace_subscribers")).unwrap_or(0)).await?),
     };
+    let window = usize::try_from(p.i64("pace_window")).ok().filter(|w| (1..=16).contains(w)).context("pace_window must be 1..16 frames")?;
+    // Stamps sent and not yet heard back from pace, oldest first.
+    let mut in_flight = std::collections::VecDeque::new();
     let looped = p.bool("loop");
     node.info(format!("streaming '{}' at {rate} Hz from {model_name}; valid actions: {}", stream.clip().spec.action, stream.labels().names().join(", ")));
 
@@ -133,8 +137,14 @@ pub async fn run(mut node: Node) -> Result<()> {
                 out.send(messages).await?;
                 body = new_body.or(body);
                 if let Some(pace) = pace.as_mut() {
-                    if !pace.wait_for(&stamp, &shutdown).await {
-                        node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, stamp.sec, stamp.nanosec, pace.timeout));
+                    in_flight.push_back(stamp.clone());
+                    if in_flight.len() < window {
+                        ticks.reset_immediately();
+                        continue;
+                    }
+                    let oldest = in_flight.pop_front().expect("a frame in flight");
+                    if !pace.wait_for(&oldest, &shutdown).await {
+                        node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, oldest.sec, oldest.nanosec, pace.timeout));
                     }
                     // The next frame right away: the grid's stamps, not the wall clock.
                     ticks.reset_immediately();

@@ -37,6 +37,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("ffmpeg", "ffmpeg", "the ffmpeg program for mp4"),
         ParamSpec::new("video_fps", 20.0, "frame rate of the videos"),
         ParamSpec::new("sheet_every", 6i64, "the contact sheet shows every Nth frame"),
+        ParamSpec::new("every_mesh", false, "draw every mesh, in order (for a paced graph, which sends no more than it can take); false: of meshes that queued while a frame rendered, draw the newest"),
     ]
 }
 
@@ -77,6 +78,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     let stage = Stage { ground_height: p.f64("ground_height"), ..Stage::default() };
     let mut renderer = Renderer::new(Lights { shadows: p.bool("shadows"), ..Lights::default() }, stage, shadow_map, threads);
     let prefix = p.str("frame_prefix").to_owned();
+    let every_mesh = p.bool("every_mesh");
     let ffmpeg = match (p.str("video"), ffmpeg_runs(p.str("ffmpeg"))) {
         ("mp4", false) => bail!("video mp4: {:?} does not run (install ffmpeg, or set the ffmpeg parameter)", p.str("ffmpeg")),
         ("mp4" | "auto", true) => Some(p.str("ffmpeg").to_owned()),
@@ -131,10 +133,10 @@ pub async fn run(mut node: Node) -> Result<()> {
                         continue;
                     };
                     // Meshes that queued while the last frame rendered are late: check them
-                    // all, draw the newest.
+                    // all, draw the newest (unless every mesh is to be drawn).
                     let mut newest = None;
                     let mut pending = vec![first];
-                    while let Some(Some(Ok((next, _)))) = meshes.next().now_or_never() {
+                    while let Some(Some(Ok((next, _)))) = (!every_mesh).then(|| meshes.next().now_or_never()).flatten() {
                         pending.push(next);
                     }
                     for mesh in pending {
