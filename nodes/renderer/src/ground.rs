@@ -92,6 +92,12 @@ pub struct GroundRow {
     pub colour: [Vec<f32>; 3],
 }
 
+/// Whether a ground point lies in a box (x from, x to, y from, y to).
+#[inline(always)]
+fn inside(b: &[f32; 4], x: f32, y: f32) -> bool {
+    x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]
+}
+
 const NOWHERE: [f32; 4] = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
 const EVERYWHERE: [f32; 4] = [f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY];
 
@@ -166,11 +172,9 @@ impl<'a> GroundView<'a> {
     /// The colour at a ground point, shadows included.
     #[inline]
     fn shaded(&self, x: f32, y: f32) -> [f32; 3] {
-        let inside = |b: [f32; 4]| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3];
         let p = Point3::new(x, y, self.scene.stage.ground_height as f32);
-        let up = Vector3::z();
-        let [sun, spot] = [(self.scene.sun, self.footprints[0]), (self.scene.spot, self.footprints[1])].map(|(map, b)| if inside(b) { map.light_at(&p, &up) } else { 1.0 });
-        self.light.colour(x, y, sun, spot)
+        let lit = |map: &ShadowMap, footprint: &[f32; 4]| if inside(footprint, x, y) { map.light_at(&p, &Vector3::z()) } else { 1.0 };
+        self.light.colour(x, y, lit(self.scene.sun, &self.footprints[0]), lit(self.scene.spot, &self.footprints[1]))
     }
 
     /// The ground's colour at one point of the screen.
@@ -198,11 +202,9 @@ impl<'a> GroundView<'a> {
         for i in 0..width {
             [r[i], g[i], b[i]] = light.colour(xs[i], ys[i], 1.0, 1.0);
         }
-        let [sun, spot] = self.footprints;
-        let may_shade = |x: f32, y: f32| [sun, spot].iter().any(|b| x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]);
         for i in 0..width {
             let (x, y) = (row.x[i], row.y[i]);
-            if may_shade(x, y) {
+            if self.footprints.iter().any(|b| inside(b, x, y)) {
                 let c = self.shaded(x, y);
                 (0..3).for_each(|k| row.colour[k][i] = c[k]);
             }
