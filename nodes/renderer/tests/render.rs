@@ -1,5 +1,6 @@
 //! The rasterizer against analytic expectations: a sphere's silhouette area and depth, a lit
-//! sphere's Lambert shading, shadows where geometry says they fall, and mirror-symmetric views.
+//! sphere's Lambert shading, shadows where geometry says they fall, the ground hiding what is
+//! below it, and mirror-symmetric views.
 
 use a2v_renderer::camera::{Camera, Intrinsics, Subject};
 use a2v_renderer::render::{Frame, Renderer};
@@ -127,4 +128,28 @@ fn the_left_view_of_a_left_right_symmetric_body_mirrors_the_right_view() {
     let (front, back) = (&frames[0], &frames[2]);
     let differ = (0..128 * 128 * 3).filter(|&i| (front.rgb[i] as i32 - back.rgb[(i / 384) * 384 + (127 - (i % 384) / 3) * 3 + i % 3] as i32).abs() > 24).count();
     assert!(differ > 100, "front and back mirror each other ({differ} differing values)");
+}
+
+#[test]
+fn the_ground_hides_what_lies_below_it() {
+    // A red sphere sunk halfway into a grey ground, seen from the side and a little above.
+    let (surface, pose) = body(vec![sphere(Point3::new(0.0, 0.0, 0.0), 0.5, 48, 96)], [0.8, 0.0, 0.0]);
+    let (lights, mut stage) = sun_only(Vector3::new(0.0, 0.0, -1.0), false);
+    stage.ground_height = 0.0;
+    stage.tiles = [[0.5; 3]; 2];
+    let mut renderer = Renderer::new(lights, stage, 256, 2);
+    let k = Intrinsics::from_fov(256, 256, 40.0);
+    let camera = Camera::look_at("c", k, Point3::new(3.0, 0.0, 0.5), Point3::new(0.0, 0.0, 0.0), Vector3::z());
+    let frame = &renderer.render(&surface, &pose, std::slice::from_ref(&camera), &subject())[0];
+    let at = |p: Point3<f64>| {
+        let (u, v, _) = camera.project(&p).unwrap();
+        linear(frame, u as usize, v as usize)
+    };
+    // Points on the sphere's near side, above and below the ground: red, then grey, since the
+    // ray to the lower one meets the ground first.
+    let half = (0.25f64 - 0.0625).sqrt();
+    let above = at(Point3::new(half, 0.0, 0.25));
+    let below = at(Point3::new(half, 0.0, -0.25));
+    assert!(above[0] > 0.2 && above[1] < 0.02, "above the ground {above:?}");
+    assert!((below[0] - below[1]).abs() < 0.02 && below[1] > 0.2, "below the ground {below:?}");
 }
