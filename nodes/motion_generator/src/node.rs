@@ -138,13 +138,11 @@ pub async fn run(mut node: Node) -> Result<()> {
                 body = new_body.or(body);
                 if let Some(pace) = pace.as_mut() {
                     in_flight.push_back(stamp.clone());
-                    if in_flight.len() < window {
-                        ticks.reset_immediately();
-                        continue;
-                    }
-                    let oldest = in_flight.pop_front().expect("a frame in flight");
-                    if !pace.wait_for(&oldest, &shutdown).await {
-                        node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, oldest.sec, oldest.nanosec, pace.timeout));
+                    if in_flight.len() == window {
+                        let oldest = in_flight.pop_front().expect("a frame in flight");
+                        if !pace.wait_for(&oldest, &shutdown).await {
+                            node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, oldest.sec, oldest.nanosec, pace.timeout));
+                        }
                     }
                     // The next frame right away: the grid's stamps, not the wall clock.
                     ticks.reset_immediately();

@@ -11,8 +11,8 @@ use crate::shadow::ShadowMap;
 /// The ground ends this far away (in inverse depth: 1/80 m).
 const FAR: f32 = 1.0 / 80.0;
 
-/// What a view needs of the scene to shade its ground.
-pub struct GroundLights<'a> {
+/// The lights as this frame sets them, with their shadow maps: what every view shades by.
+pub struct Lighting<'a> {
     pub lights: &'a Lights,
     pub stage: &'a Stage,
     pub sun: &'a ShadowMap,
@@ -22,7 +22,7 @@ pub struct GroundLights<'a> {
 }
 
 pub struct GroundView<'a> {
-    scene: &'a GroundLights<'a>,
+    scene: &'a Lighting<'a>,
     /// A pixel's ray in the world, unnormalized: origin + along_x · x + along_y · y.
     origin: Vector3<f32>,
     along_x: Vector3<f32>,
@@ -103,7 +103,7 @@ const EVERYWHERE: [f32; 4] = [f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINIT
 
 impl<'a> GroundView<'a> {
     /// None when the camera is not above the ground.
-    pub fn new(scene: &'a GroundLights<'a>, camera: &Camera) -> Option<Self> {
+    pub fn new(scene: &'a Lighting<'a>, camera: &Camera) -> Option<Self> {
         let k = &camera.intrinsics;
         let eye = camera.eye();
         let ground = scene.stage.ground_height;

@@ -79,11 +79,14 @@ pub async fn run(mut node: Node) -> Result<()> {
     let mut renderer = Renderer::new(Lights { shadows: p.bool("shadows"), ..Lights::default() }, stage, shadow_map, threads);
     let prefix = p.str("frame_prefix").to_owned();
     let every_mesh = p.bool("every_mesh");
-    let ffmpeg = match (p.str("video"), ffmpeg_runs(p.str("ffmpeg"))) {
-        ("mp4", false) => bail!("video mp4: {:?} does not run (install ffmpeg, or set the ffmpeg parameter)", p.str("ffmpeg")),
-        ("mp4" | "auto", true) => Some(p.str("ffmpeg").to_owned()),
-        ("gif" | "auto", _) => None,
-        (other, _) => bail!("video {other:?}: expected mp4, gif or auto"),
+    let program = p.str("ffmpeg");
+    let ffmpeg = match p.str("video") {
+        "gif" => None,
+        "mp4" | "auto" if output.is_none() => None,
+        "mp4" | "auto" if ffmpeg_runs(program) => Some(program.to_owned()),
+        "auto" => None,
+        "mp4" => bail!("video mp4: {program:?} does not run (install ffmpeg, or set the ffmpeg parameter)"),
+        other => bail!("video {other:?}: expected mp4, gif or auto"),
     };
 
     let mut views = Vec::new();
@@ -136,8 +139,10 @@ pub async fn run(mut node: Node) -> Result<()> {
                     // all, draw the newest (unless every mesh is to be drawn).
                     let mut newest = None;
                     let mut pending = vec![first];
-                    while let Some(Some(Ok((next, _)))) = (!every_mesh).then(|| meshes.next().now_or_never()).flatten() {
-                        pending.push(next);
+                    if !every_mesh {
+                        while let Some(Some(Ok((next, _)))) = meshes.next().now_or_never() {
+                            pending.push(next);
+                        }
                     }
                     for mesh in pending {
                         match ros::pose(&mesh, b.topology_id, &b.surface) {

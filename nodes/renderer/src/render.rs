@@ -6,7 +6,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::{Camera, Subject};
-use crate::ground::{GroundLights, GroundRow, GroundView};
+use crate::ground::{GroundRow, GroundView, Lighting};
 use crate::raster::{clip_near, Cull, ScreenTriangle, Visibility, EMPTY, SAMPLES};
 use crate::scene::{linear_to_srgb, Lights, Pose, Stage, Surface};
 use crate::shadow::ShadowMap;
@@ -83,7 +83,7 @@ impl Renderer {
             }
         }
         let mut views = std::mem::take(&mut self.views);
-        let scene = GroundLights { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone() };
+        let scene = Lighting { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone() };
         let shared = Shared { scene: &scene, surface, pose, to_srgb8: &self.to_srgb8 };
         let mut frames: Vec<Option<Frame>> = (0..cameras.len()).map(|_| None).collect();
         let per_thread = cameras.len().div_ceil(self.threads.min(cameras.len().max(1)));
@@ -103,7 +103,7 @@ impl Renderer {
 }
 
 struct Shared<'a> {
-    scene: &'a GroundLights<'a>,
+    scene: &'a Lighting<'a>,
     surface: &'a Surface,
     pose: &'a Pose,
     to_srgb8: &'a [u8],
