@@ -151,14 +151,15 @@ impl<'a> GroundView<'a> {
     }
 
     /// Per pixel of row `y`, which of its samples see the ground (bit s for sample s), were
-    /// there no body.
-    pub fn coverage(&self, y: usize, samples: &[[f32; 2]; 4], bits: &mut [u8]) {
+    /// there no body; whether any pixel sees it with some samples only (the horizon).
+    pub fn coverage(&self, y: usize, samples: &[[f32; 2]; 4], bits: &mut [u8]) -> bool {
         let [a, b, c] = self.plane;
         let rows = samples.map(|o| a * o[0] + b * (y as f32 + o[1]) + c);
         for (x, bits) in bits.iter_mut().enumerate() {
             let g = a * x as f32;
             *bits = (0..4).map(|s| ((g + rows[s] > FAR) as u8) << s).sum();
         }
+        bits.iter().any(|&b| b != 0 && b != 0b1111)
     }
 
     /// Where the ray through a point of the screen meets the ground.

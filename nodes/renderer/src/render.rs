@@ -29,7 +29,7 @@ pub struct Renderer {
     sun: ShadowMap,
     spot: ShadowMap,
     views: Vec<Visibility>,
-    to_srgb8: Vec<u8>,
+    to_srgb8: Box<[u8; LUT_SIZE]>,
 }
 
 /// One rendered view: 8-bit sRGB, row after row.
@@ -42,9 +42,18 @@ pub struct Frame {
 /// Entries of the linear-to-sRGB table: a power of two, so that masking bounds an index.
 const LUT_SIZE: usize = 4096;
 
+/// The table entry for a linear value: branch-free, for vector loops (max takes NaN to 0;
+/// adding 2^23 rounds to the integer in the low mantissa bits, where `as` would saturate, in
+/// scalar code; the mask bounds it for the compiler).
+#[inline(always)]
+fn lut_index(linear: f32) -> u16 {
+    let index = (linear * (LUT_SIZE - 1) as f32).max(0.0).min((LUT_SIZE - 1) as f32);
+    ((index + 8_388_608.0).to_bits() & (LUT_SIZE - 1) as u32) as u16
+}
+
 impl Renderer {
     pub fn new(lights: Lights, stage: Stage, shadow_map_size: usize, threads: usize) -> Self {
-        let to_srgb8 = (0..LUT_SIZE).map(|i| (linear_to_srgb(i as f32 / (LUT_SIZE - 1) as f32) * 255.0).round() as u8).collect();
+        let to_srgb8 = Box::new(std::array::from_fn(|i| (linear_to_srgb(i as f32 / (LUT_SIZE - 1) as f32) * 255.0).round() as u8));
         Renderer { lights, stage, threads: threads.max(1), sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), to_srgb8 }
     }
 
@@ -106,7 +115,7 @@ struct Shared<'a> {
     scene: &'a Lighting<'a>,
     surface: &'a Surface,
     pose: &'a Pose,
-    to_srgb8: &'a [u8],
+    to_srgb8: &'a [u8; LUT_SIZE],
 }
 
 /// One view's frame in the making.
@@ -145,7 +154,7 @@ impl Shared<'_> {
         let screen = |c: [f64; 3]| [(k.fx * c[0] / c[2] + k.cx) as f32, (k.fy * c[1] / c[2] + k.cy) as f32, (1.0 / c[2]) as f32];
         let projected: Vec<[f32; 3]> = in_camera.iter().map(|c| c.cast::<f64>().into()).map(|c: [f64; 3]| if c[2] >= NEAR { screen(c) } else { [f32::NAN; 3] }).collect();
         for (id, t) in self.surface.triangles.iter().enumerate() {
-            let corners = t.map(|i| projected[i as usize]);
+            let corners = [projected[t[0] as usize], projected[t[1] as usize], projected[t[2] as usize]];
             if corners.iter().all(|c| !c[2].is_nan()) {
                 vis.triangle(&corners, id as u32, Cull::Back);
             } else {
@@ -177,14 +186,29 @@ impl Shared<'_> {
             let centre = to_world * view.ray(view.principal[0], y as f32 + 0.5);
             let sky = self.scene.stage.sky(centre.z / centre.norm());
             let has_ground = ground.as_ref().is_some_and(|g| g.row(y, width, &mut ground_row));
-            match &ground {
+            let horizon = match &ground {
                 Some(g) => g.coverage(y, &SAMPLES, &mut ground_bits),
-                None => ground_bits.fill(0),
+                None => {
+                    ground_bits.fill(0);
+                    false
+                }
+            };
+            let body_span = if (y0..y1).contains(&y) { x0..x1 } else { 0..0 };
+            // The pixels worked out one by one: all of a row that sees the ground, else the
+            // body's; the rest of a row is the sky's one colour.
+            let span = if has_ground || horizon { 0..width } else { body_span.clone() };
+            if span.len() < width {
+                let sky8 = sky.map(|c| self.to_srgb8[lut_index(c) as usize & (LUT_SIZE - 1)]);
+                out.chunks_exact_mut(3).for_each(|p| p.copy_from_slice(&sky8));
+            }
+            if span.is_empty() {
+                continue;
             }
             // First as if there were no body and every pixel were all ground or all sky...
             for (channel, linear) in linear.iter_mut().enumerate() {
+                let linear = &mut linear[span.clone()];
                 if has_ground {
-                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[channel]).zip(&ground_bits) {
+                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[channel][span.clone()]).zip(&ground_bits[span.clone()]) {
                         *l = if *bits == ALL_SAMPLES { *g } else { sky[channel] };
                     }
                 } else {
@@ -192,30 +216,25 @@ impl Shared<'_> {
                 }
             }
             // ...then the body's box and the horizon's pixels, sample by sample.
-            let body_row = (y0..y1).contains(&y);
-            for (x, &bits) in ground_bits.iter().enumerate() {
-                let base = (y * width + x) * 4;
-                let body = body_row && (x0..x1).contains(&x) && vis.id[base..base + 4] != [EMPTY; 4];
+            for x in if horizon { 0..width } else { body_span } {
+                let (bits, base) = (ground_bits[x], (y * width + x) * 4);
+                let body = (x0..x1).contains(&x) && vis.id[base..base + 4] != [EMPTY; 4];
                 if body || (bits != 0 && bits != ALL_SAMPLES) {
                     let centre_ground = has_ground.then(|| std::array::from_fn(|channel| ground_row.colour[channel][x]));
                     let colour = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
                     (0..3).for_each(|channel| linear[channel][x] = colour[channel]);
                 }
             }
-            // Table indices in a vector loop (max takes NaN to 0; adding 2^23 rounds to the
-            // integer in the low mantissa bits, where `as` would saturate, in scalar code),
-            // then the table lookups.
+            // Table indices in a vector loop, then the table lookups.
             for (linear, indices) in linear.iter().zip(&mut indices) {
-                for (l, i) in linear.iter().zip(indices.iter_mut()) {
-                    let index = (l * (LUT_SIZE - 1) as f32).max(0.0).min((LUT_SIZE - 1) as f32);
-                    *i = ((index + 8_388_608.0).to_bits() & (LUT_SIZE - 1) as u32) as u16;
+                for (l, i) in linear[span.clone()].iter().zip(&mut indices[span.clone()]) {
+                    *i = lut_index(*l);
                 }
             }
-            let [r, g, b] = &indices;
-            let (r, g, b) = (&r[..width], &g[..width], &b[..width]);
+            let [r, g, b] = indices.each_ref().map(|i| &i[span.clone()]);
             let srgb = |i: u16| self.to_srgb8[i as usize & (LUT_SIZE - 1)];
-            for (x, out) in out.chunks_exact_mut(3).enumerate() {
-                (out[0], out[1], out[2]) = (srgb(r[x]), srgb(g[x]), srgb(b[x]));
+            for (((out, r), g), b) in out[span.start * 3..span.end * 3].chunks_exact_mut(3).zip(r).zip(g).zip(b) {
+                (out[0], out[1], out[2]) = (srgb(*r), srgb(*g), srgb(*b));
             }
         }
         Frame { width: k.width, height: k.height, rgb }

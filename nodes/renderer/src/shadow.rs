@@ -84,7 +84,7 @@ impl ShadowMap {
         self.map.clear();
         let projected: Vec<[f32; 3]> = pose.positions.iter().map(|p| self.project(p)).map(|[x, y, depth]| [x, y, self.nearness_at(depth)]).collect();
         for t in &surface.triangles {
-            self.map.triangle(&t.map(|i| projected[i as usize]), Cull::Back);
+            self.map.triangle(&[projected[t[0] as usize], projected[t[1] as usize], projected[t[2] as usize]], Cull::Back);
         }
         self.map.summarize();
     }
