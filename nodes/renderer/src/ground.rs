@@ -5,21 +5,12 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::Camera;
-use crate::scene::{Lights, SpotCone, Stage};
+use crate::scene::SpotCone;
+use crate::shading::Lighting;
 use crate::shadow::ShadowMap;
 
 /// The ground ends this far away (in inverse depth: 1/80 m).
 const FAR: f32 = 1.0 / 80.0;
-
-/// The lights as this frame sets them, with their shadow maps: what every view shades by.
-pub struct Lighting<'a> {
-    pub lights: &'a Lights,
-    pub stage: &'a Stage,
-    pub sun: &'a ShadowMap,
-    pub spot: &'a ShadowMap,
-    pub spot_eye: Point3<f32>,
-    pub cone: SpotCone,
-}
 
 pub struct GroundView<'a> {
     scene: &'a Lighting<'a>,

@@ -7,6 +7,7 @@ pub mod ground;
 pub mod raster;
 pub mod scene;
 pub mod shadow;
+pub mod shading;
 pub mod render;
 pub mod shapes;
 pub mod ros;

@@ -93,6 +93,7 @@ impl Setup {
 
 /// The 4× multisampled visibility buffer: per sample, the nearest inverse depth and triangle,
 /// the samples of a pixel side by side.
+#[derive(Default)]
 pub struct Visibility {
     pub width: usize,
     pub height: usize,

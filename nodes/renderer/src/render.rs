@@ -6,14 +6,14 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::{Camera, Subject};
-use crate::ground::{GroundRow, GroundView, Lighting};
+use crate::ground::{GroundRow, GroundView};
 use crate::raster::{clip_near, Cull, ScreenTriangle, Visibility, EMPTY, SAMPLES};
 use crate::scene::{linear_to_srgb, Lights, Pose, Stage, Surface};
+use crate::shading::{Lighting, Reflected, VertexLight};
 use crate::shadow::ShadowMap;
 
 /// Nearest distance drawn in front of a camera, in metres.
 const NEAR: f64 = 0.05;
-const BODY_SHININESS: i32 = 24;
 /// What a sample sees where no triangle is: the sky (no triangle has these ids).
 const SKY: u32 = EMPTY;
 const GROUND: u32 = EMPTY - 1;
@@ -26,10 +26,21 @@ pub struct Renderer {
     pub lights: Lights,
     pub stage: Stage,
     pub threads: usize,
+    /// Triangles covering fewer pixels than this on screen are lit at their corners and
+    /// interpolated; larger ones per pixel. At a few pixels a triangle the two look the same,
+    /// and lighting each vertex a view sees once costs far less than lighting its pixels.
+    pub vertex_lit_area: f32,
     sun: ShadowMap,
     spot: ShadowMap,
-    views: Vec<Visibility>,
+    views: Vec<ViewBuffers>,
     to_srgb8: Box<[u8; LUT_SIZE]>,
+}
+
+/// What a view keeps from frame to frame.
+#[derive(Default)]
+struct ViewBuffers {
+    vis: Visibility,
+    light: VertexLight,
 }
 
 /// One rendered view: 8-bit sRGB, row after row.
@@ -54,7 +65,7 @@ fn lut_index(linear: f32) -> u16 {
 impl Renderer {
     pub fn new(lights: Lights, stage: Stage, shadow_map_size: usize, threads: usize) -> Self {
         let to_srgb8 = Box::new(std::array::from_fn(|i| (linear_to_srgb(i as f32 / (LUT_SIZE - 1) as f32) * 255.0).round() as u8));
-        Renderer { lights, stage, threads: threads.max(1), sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), to_srgb8 }
+        Renderer { lights, stage, threads: threads.max(1), vertex_lit_area: 32.0, sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), to_srgb8 }
     }
 
     /// Where the spot light hangs: above the subject.
@@ -65,7 +76,7 @@ impl Renderer {
     /// The last frame's depth of the body along each camera's axis, in metres per pixel (the
     /// nearest of its samples; infinite where no body is seen).
     pub fn depth(&self, view: usize) -> Vec<f32> {
-        self.views[view].inverse_depth.chunks_exact(SAMPLES.len()).map(|s| 1.0 / s.iter().copied().fold(0.0, f32::max)).collect()
+        self.views[view].vis.inverse_depth.chunks_exact(SAMPLES.len()).map(|s| 1.0 / s.iter().copied().fold(0.0, f32::max)).collect()
     }
 
     pub fn render(&mut self, surface: &Surface, pose: &Pose, cameras: &[Camera], subject: &Subject) -> Vec<Frame> {
@@ -85,15 +96,15 @@ impl Renderer {
                 spot.draw(surface, pose);
             });
         }
-        self.views.resize_with(cameras.len(), || Visibility::new(0, 0));
+        self.views.resize_with(cameras.len(), ViewBuffers::default);
         for (v, c) in self.views.iter_mut().zip(cameras) {
-            if (v.width, v.height) != (c.intrinsics.width, c.intrinsics.height) {
-                *v = Visibility::new(c.intrinsics.width, c.intrinsics.height);
+            if (v.vis.width, v.vis.height) != (c.intrinsics.width, c.intrinsics.height) {
+                v.vis = Visibility::new(c.intrinsics.width, c.intrinsics.height);
             }
         }
         let mut views = std::mem::take(&mut self.views);
         let scene = Lighting { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone() };
-        let shared = Shared { scene: &scene, surface, pose, to_srgb8: &self.to_srgb8 };
+        let shared = Shared { scene: &scene, surface, pose, vertex_lit_area: self.vertex_lit_area, to_srgb8: &self.to_srgb8 };
         let mut frames: Vec<Option<Frame>> = (0..cameras.len()).map(|_| None).collect();
         let per_thread = cameras.len().div_ceil(self.threads.min(cameras.len().max(1)));
         std::thread::scope(|s| {
@@ -115,12 +126,14 @@ struct Shared<'a> {
     scene: &'a Lighting<'a>,
     surface: &'a Surface,
     pose: &'a Pose,
+    vertex_lit_area: f32,
     to_srgb8: &'a [u8; LUT_SIZE],
 }
 
 /// One view's frame in the making.
 struct View<'a> {
     vis: &'a Visibility,
+    vertex_light: &'a [Reflected],
     ground: Option<&'a GroundView<'a>>,
     in_camera: &'a [Vector3<f32>],
     /// Screen x, y and inverse depth per vertex (NaN behind the near plane).
@@ -135,13 +148,6 @@ impl View<'_> {
     fn ray(&self, x: f32, y: f32) -> Vector3<f32> {
         Vector3::new((x - self.principal[0]) * self.inverse_focal[0], (y - self.principal[1]) * self.inverse_focal[1], 1.0)
     }
-}
-
-/// What a point of the body looks like: where it is and how it reflects.
-struct Material {
-    position: Point3<f32>,
-    normal: Vector3<f32>,
-    albedo: [f32; 3],
 }
 
 impl Shared<'_> {
@@ -167,14 +173,16 @@ impl Shared<'_> {
         (in_camera, projected)
     }
 
-    fn view(&self, vis: &mut Visibility, camera: &Camera) -> Frame {
-        let (in_camera, projected) = self.draw_body(vis, camera);
+    fn view(&self, buffers: &mut ViewBuffers, camera: &Camera) -> Frame {
+        let (in_camera, projected) = self.draw_body(&mut buffers.vis, camera);
+        let eye: Point3<f32> = camera.eye().cast();
+        buffers.light.update(&buffers.vis, self.surface, self.pose, self.scene, &eye);
+        let (vis, vertex_light) = (&buffers.vis, &buffers.light.reflected);
         let k = &camera.intrinsics;
         let ground = GroundView::new(self.scene, camera);
         let mut ground_row = GroundRow::default();
-        let eye: Point3<f32> = camera.eye().cast();
         let to_world = camera.world_to_camera.rotation.to_rotation_matrix().inverse().matrix().cast::<f32>();
-        let view = View { vis, ground: ground.as_ref(), in_camera: &in_camera, projected: &projected, inverse_focal: [1.0 / k.fx, 1.0 / k.fy].map(|f| f as f32), principal: [k.cx as f32, k.cy as f32], eye };
+        let view = View { vis, vertex_light, ground: ground.as_ref(), in_camera: &in_camera, projected: &projected, inverse_focal: [1.0 / k.fx, 1.0 / k.fy].map(|f| f as f32), principal: [k.cx as f32, k.cy as f32], eye };
         let width = k.width;
         let [x0, x1, y0, y1] = vis.drawn;
         let mut ground_bits = vec![0u8; width];
@@ -290,76 +298,48 @@ impl Shared<'_> {
         match seen {
             SKY => *sky,
             GROUND => view.ground.expect("the ground is seen").at(x, y),
-            id => self.surface_point(view, id as usize, &view.ray(x, y)).map_or([0.0; 3], |m| self.shade(&m, &view.eye)),
+            id => self.body(view, id as usize, &view.ray(x, y)),
         }
     }
 
     /// The body where a camera ray meets triangle `id`, its attributes interpolated with
     /// perspective-correct barycentric weights (from the ray's intersection with the plane).
-    fn surface_point(&self, view: &View, id: usize, ray: &Vector3<f32>) -> Option<Material> {
+    fn body(&self, view: &View, id: usize, ray: &Vector3<f32>) -> [f32; 3] {
         let t = self.surface.triangles[id];
         let [a, b, c] = t.map(|i| view.in_camera[i as usize]);
         let (e1, e2) = (b - a, c - a);
         let p = ray.cross(&e2);
         let det = e1.dot(&p);
         if det.abs() < 1e-30 {
-            return None;
+            return [0.0; 3];
         }
         let s = -a;
         let u = (s.dot(&p) / det).clamp(0.0, 1.0);
         let v = (ray.dot(&s.cross(&e1)) / det).clamp(0.0, 1.0 - u);
         let w = [1.0 - u - v, u, v];
         let [i, j, k] = t.map(|i| i as usize);
-        let pose = self.pose;
-        let mix = |p: [Vector3<f32>; 3]| p[0] * w[0] + p[1] * w[1] + p[2] * w[2];
-        let position = Point3::from(mix([pose.positions[i].coords, pose.positions[j].coords, pose.positions[k].coords]));
-        let normal = mix([pose.normals[i], pose.normals[j], pose.normals[k]]);
+        let area = |p: [[f32; 2]; 3]| ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1])).abs() / 2.0;
+        let on_screen = area([i, j, k].map(|v| [view.projected[v][0], view.projected[v][1]]));
         let surface = self.surface;
         let albedo = match &surface.texture {
             Some(texture) => {
                 let uv = [surface.uvs[i], surface.uvs[j], surface.uvs[k]];
                 // The triangle's texels per pixel: its area in the texture over its area on screen.
-                let area = |p: [[f32; 2]; 3]| ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1])).abs();
-                let on_screen = [i, j, k].map(|v| [view.projected[v][0], view.projected[v][1]]);
-                let footprint = area(uv) * (texture.width() * texture.height()) as f32 / area(on_screen);
+                let footprint = area(uv) * (texture.width() * texture.height()) as f32 / on_screen;
                 texture.sample(std::array::from_fn(|c| uv[0][c] * w[0] + uv[1][c] * w[1] + uv[2][c] * w[2]), footprint)
             }
             None => std::array::from_fn(|c| surface.colours[i][c] * w[0] + surface.colours[j][c] * w[1] + surface.colours[k][c] * w[2]),
         };
-        Some(Material { position, normal: normal.try_normalize(1e-12).unwrap_or(Vector3::z()), albedo })
-    }
-
-    /// Lambert and Blinn-Phong under the sun and the spot, each with its shadow, and a
-    /// hemisphere ambient; linear light.
-    fn shade(&self, m: &Material, eye: &Point3<f32>) -> [f32; 3] {
-        let scene = self.scene;
-        let lights = scene.lights;
-        let view = (eye - m.position).normalize();
-        // Interpolated normals can turn away at silhouettes; light the side that is seen.
-        let n = if m.normal.dot(&view) < 0.0 { m.normal - view * (2.0 * m.normal.dot(&view)) } else { m.normal };
-        let up = 0.5 + 0.5 * n.z;
-        let mut diffuse: [f32; 3] = std::array::from_fn(|k| lights.ground_ambient[k] * (1.0 - up) + lights.sky_ambient[k] * up);
-        let mut specular = [0.0f32; 3];
-        let shininess = self.surface.specular;
-        let mut add = |to_light: Vector3<f32>, colour: [f32; 3], strength: f32, shadow: &ShadowMap| {
-            let lambert = n.dot(&to_light);
-            if lambert <= 0.0 || strength <= 0.0 {
-                return;
-            }
-            let lit = strength * if lights.shadows { shadow.light_at(&m.position, &n) } else { 1.0 };
-            if lit <= 0.0 {
-                return;
-            }
-            let highlight = if shininess > 0.0 { shininess * (to_light + view).normalize().dot(&n).max(0.0).powi(BODY_SHININESS) } else { 0.0 };
-            for k in 0..3 {
-                diffuse[k] += colour[k] * lambert * lit;
-                specular[k] += colour[k] * highlight * lit;
-            }
+        // (NaN, for a triangle cut by the near plane, is lit per pixel.)
+        let reflected = if on_screen < self.vertex_lit_area {
+            Reflected::mix([i, j, k].map(|v| &view.vertex_light[v]), w)
+        } else {
+            let pose = self.pose;
+            let mix = |p: [Vector3<f32>; 3]| p[0] * w[0] + p[1] * w[1] + p[2] * w[2];
+            let position = Point3::from(mix([pose.positions[i].coords, pose.positions[j].coords, pose.positions[k].coords]));
+            let normal = mix([pose.normals[i], pose.normals[j], pose.normals[k]]).try_normalize(1e-12).unwrap_or(Vector3::z());
+            self.scene.reflect(&position, &normal, &view.eye, surface.specular)
         };
-        add(-lights.sun_direction.cast(), lights.sun_colour, 1.0, scene.sun);
-        let to_spot = (scene.spot_eye - m.position).normalize();
-        // The spot points straight down.
-        add(to_spot, lights.spot_colour, scene.cone.strength(to_spot.z), scene.spot);
-        std::array::from_fn(|k| m.albedo[k] * diffuse[k] + specular[k])
+        reflected.colour(albedo)
     }
 }

@@ -153,3 +153,44 @@ fn the_ground_hides_what_lies_below_it() {
     assert!(above[0] > 0.2 && above[1] < 0.02, "above the ground {above:?}");
     assert!((below[0] - below[1]).abs() < 0.02 && below[1] > 0.2, "below the ground {below:?}");
 }
+
+#[test]
+fn lighting_the_corners_of_small_triangles_looks_like_lighting_every_pixel() {
+    // A finely divided sphere under both lights, with highlights, and a plate over it that
+    // shadows part of it; drawn where it was a frame before, so that a view's vertex light
+    // from the last frame would show.
+    let plate = |z: f32| {
+        let (t, mut p) = sphere(Point3::new(0.2, 0.0, z), 0.25, 24, 48);
+        p.positions.iter_mut().for_each(|v| v.z = z + (v.z - z) * 0.1);
+        (t, p)
+    };
+    let scene = |lift: f32| {
+        let (mut surface, pose) = body(vec![sphere(Point3::new(0.0, 0.0, 0.6 + lift), 0.4, 96, 192), plate(1.3 + lift)], [0.7, 0.3, 0.1]);
+        surface.specular = 0.5;
+        (surface, pose)
+    };
+    let stage = Stage { tiles: [[0.4; 3]; 2], ..Stage::default() };
+    let k = Intrinsics::from_fov(256, 256, 40.0);
+    let camera = Camera::look_at("c", k, Point3::new(2.5, -1.0, 1.2), Point3::new(0.0, 0.0, 0.7), Vector3::z());
+    let render = |vertex_lit_area: f32| {
+        let mut renderer = Renderer::new(Lights::default(), stage.clone(), 512, 2);
+        renderer.vertex_lit_area = vertex_lit_area;
+        for lift in [0.1, 0.0] {
+            let (surface, pose) = scene(lift);
+            let frame = renderer.render(&surface, &pose, std::slice::from_ref(&camera), &subject()).remove(0);
+            if lift == 0.0 {
+                return frame;
+            }
+        }
+        unreachable!()
+    };
+    let (per_vertex, per_pixel) = (render(f32::INFINITY), render(0.0));
+    let differences: Vec<i32> = per_vertex.rgb.iter().zip(&per_pixel.rgb).map(|(&a, &b)| (a as i32 - b as i32).abs()).collect();
+    let mean = differences.iter().sum::<i32>() as f64 / differences.len() as f64;
+    let large = differences.iter().filter(|&&d| d > 8).count() as f64 / differences.len() as f64;
+    assert!(mean < 0.2 && large < 0.002, "mean difference {mean}, {:.3}% above 8", 100.0 * large);
+    // The sphere is lit, shadowed and highlighted: there is something to get wrong.
+    let reds: Vec<u8> = per_pixel.rgb.chunks_exact(3).filter(|p| p[0] > p[2] + 20).map(|p| p[0]).collect();
+    let (darkest, brightest) = (reds.iter().min().unwrap(), reds.iter().max().unwrap());
+    assert!(reds.len() > 5_000 && *darkest < 140 && *brightest > 240, "{} body pixels from {darkest} to {brightest}", reds.len());
+}
