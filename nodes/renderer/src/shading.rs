@@ -63,9 +63,9 @@ impl Lighting<'_> {
                 return;
             }
             let highlight = if shininess > 0.0 { shininess * (to_light + view).normalize().dot(&n).max(0.0).powi(BODY_SHININESS) } else { 0.0 };
-            for k in 0..3 {
-                r.diffuse[k] += colour[k] * lambert * lit;
-                r.specular[k] += colour[k] * highlight * lit;
+            for ((d, s), c) in r.diffuse.iter_mut().zip(&mut r.specular).zip(colour) {
+                *d += c * lambert * lit;
+                *s += c * highlight * lit;
             }
         };
         add(-lights.sun_direction.cast(), lights.sun_colour, 1.0, self.sun);
