@@ -9,7 +9,7 @@ use crate::camera::{Camera, Subject};
 use crate::ground::{GroundRow, GroundView};
 use crate::raster::{clip_near, Cull, ScreenTriangle, Visibility, EMPTY, SAMPLES};
 use crate::scene::{linear_to_srgb, Lights, Pose, Stage, Surface};
-use crate::shading::{Lighting, Reflected, VertexLight};
+use crate::shading::{Irradiance, Lighting, Reflected, VertexLight};
 use crate::shadow::ShadowMap;
 
 /// Nearest distance drawn in front of a camera, in metres.
@@ -33,6 +33,7 @@ pub struct Renderer {
     sun: ShadowMap,
     spot: ShadowMap,
     views: Vec<ViewBuffers>,
+    irradiance: Vec<Irradiance>,
     to_srgb8: Box<[u8; LUT_SIZE]>,
 }
 
@@ -65,7 +66,7 @@ fn lut_index(linear: f32) -> u16 {
 impl Renderer {
     pub fn new(lights: Lights, stage: Stage, shadow_map_size: usize, threads: usize) -> Self {
         let to_srgb8 = Box::new(std::array::from_fn(|i| (linear_to_srgb(i as f32 / (LUT_SIZE - 1) as f32) * 255.0).round() as u8));
-        Renderer { lights, stage, threads: threads.max(1), vertex_lit_area: 32.0, sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), to_srgb8 }
+        Renderer { lights, stage, threads: threads.max(1), vertex_lit_area: 32.0, sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), irradiance: Vec::new(), to_srgb8 }
     }
 
     /// Where the spot light hangs: above the subject.
@@ -104,7 +105,8 @@ impl Renderer {
         }
         let mut views = std::mem::take(&mut self.views);
         let scene = Lighting { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone() };
-        let shared = Shared { scene: &scene, surface, pose, vertex_lit_area: self.vertex_lit_area, to_srgb8: &self.to_srgb8 };
+        scene.irradiance_per_vertex(pose, self.threads, &mut self.irradiance);
+        let shared = Shared { scene: &scene, surface, pose, irradiance: &self.irradiance, vertex_lit_area: self.vertex_lit_area, to_srgb8: &self.to_srgb8 };
         let mut frames: Vec<Option<Frame>> = (0..cameras.len()).map(|_| None).collect();
         let per_thread = cameras.len().div_ceil(self.threads.min(cameras.len().max(1)));
         std::thread::scope(|s| {
@@ -126,6 +128,7 @@ struct Shared<'a> {
     scene: &'a Lighting<'a>,
     surface: &'a Surface,
     pose: &'a Pose,
+    irradiance: &'a [Irradiance],
     vertex_lit_area: f32,
     to_srgb8: &'a [u8; LUT_SIZE],
 }
@@ -176,7 +179,7 @@ impl Shared<'_> {
     fn view(&self, buffers: &mut ViewBuffers, camera: &Camera) -> Frame {
         let (in_camera, projected) = self.draw_body(&mut buffers.vis, camera);
         let eye: Point3<f32> = camera.eye().cast();
-        buffers.light.update(&buffers.vis, self.surface, self.pose, self.scene, &eye);
+        buffers.light.update(self.irradiance, self.pose, self.surface.specular, self.scene, &eye);
         let (vis, vertex_light) = (&buffers.vis, &buffers.light.reflected);
         let k = &camera.intrinsics;
         let ground = GroundView::new(self.scene, camera);

@@ -1,14 +1,13 @@
 //! The light the body reflects: Lambert and Blinn-Phong under the sun and the spot, each with
 //! its shadow, and a hemisphere ambient, in linear light.
 //!
-//! Where the body's triangles are small on screen, a view lights each vertex it sees once and
-//! their pixels interpolate that ([`VertexLight`]); larger triangles (a close-up) are lit per
-//! pixel.
+//! Where the body's triangles are small on screen, their pixels interpolate the light at their
+//! corners: the light reaching each vertex once a frame for all views ([`Irradiance`]), its
+//! highlights once per view ([`VertexLight`]). Larger triangles (a close-up) are lit per pixel.
 
 use nalgebra::{Point3, Vector3};
 
-use crate::raster::{Visibility, EMPTY};
-use crate::scene::{Lights, Pose, SpotCone, Stage, Surface};
+use crate::scene::{Lights, Pose, SpotCone, Stage};
 use crate::shadow::ShadowMap;
 
 const BODY_SHININESS: i32 = 24;
@@ -43,70 +42,102 @@ impl Reflected {
     }
 }
 
+/// The light reaching a point of the body from the two lights, whichever way it is seen.
+#[derive(Clone, Copy, Default)]
+pub struct Irradiance {
+    /// Ambient and Lambert light, to be multiplied by the albedo.
+    diffuse: [f32; 3],
+    /// How much of each light arrives, shadow and cone included (0 where it meets the back).
+    sun: f32,
+    spot: f32,
+    to_spot: Vector3<f32>,
+}
+
 impl Lighting<'_> {
-    /// What a point of the body with unit `normal` reflects towards `eye`; `shininess` scales
-    /// its highlights.
-    pub fn reflect(&self, position: &Point3<f32>, normal: &Vector3<f32>, eye: &Point3<f32>, shininess: f32) -> Reflected {
+    fn to_sun(&self) -> Vector3<f32> {
+        -self.lights.sun_direction.cast()
+    }
+
+    /// The light reaching a point with unit `normal`.
+    pub fn irradiance(&self, position: &Point3<f32>, normal: &Vector3<f32>) -> Irradiance {
         let lights = self.lights;
-        let view = (eye - position).normalize();
-        // Interpolated normals can turn away at silhouettes; light the side that is seen.
-        let n = if normal.dot(&view) < 0.0 { normal - view * (2.0 * normal.dot(&view)) } else { *normal };
-        let up = 0.5 + 0.5 * n.z;
-        let mut r = Reflected { diffuse: std::array::from_fn(|k| lights.ground_ambient[k] * (1.0 - up) + lights.sky_ambient[k] * up), specular: [0.0; 3] };
-        let mut add = |to_light: Vector3<f32>, colour: [f32; 3], strength: f32, shadow: &ShadowMap| {
-            let lambert = n.dot(&to_light);
+        let up = 0.5 + 0.5 * normal.z;
+        let mut diffuse = std::array::from_fn(|k| lights.ground_ambient[k] * (1.0 - up) + lights.sky_ambient[k] * up);
+        let mut arriving = |to_light: Vector3<f32>, colour: [f32; 3], strength: f32, shadow: &ShadowMap| {
+            let lambert = normal.dot(&to_light);
             if lambert <= 0.0 || strength <= 0.0 {
-                return;
+                return 0.0;
             }
-            let lit = strength * if lights.shadows { shadow.light_at(position, &n) } else { 1.0 };
-            if lit <= 0.0 {
-                return;
-            }
-            let highlight = if shininess > 0.0 { shininess * (to_light + view).normalize().dot(&n).max(0.0).powi(BODY_SHININESS) } else { 0.0 };
-            for ((d, s), c) in r.diffuse.iter_mut().zip(&mut r.specular).zip(colour) {
+            let lit = strength * if lights.shadows { shadow.light_at(position, normal) } else { 1.0 };
+            for (d, c) in diffuse.iter_mut().zip(colour) {
                 *d += c * lambert * lit;
-                *s += c * highlight * lit;
             }
+            lit
         };
-        add(-lights.sun_direction.cast(), lights.sun_colour, 1.0, self.sun);
+        let sun = arriving(self.to_sun(), lights.sun_colour, 1.0, self.sun);
         let to_spot = (self.spot_eye - position).normalize();
         // The spot points straight down.
-        add(to_spot, lights.spot_colour, self.cone.strength(to_spot.z), self.spot);
-        r
+        let spot = arriving(to_spot, lights.spot_colour, self.cone.strength(to_spot.z), self.spot);
+        Irradiance { diffuse, sun, spot, to_spot }
     }
-}
 
-/// Per vertex, what it reflects towards one view's camera: kept for the vertices of the
-/// triangles the view sees.
-#[derive(Default)]
-pub struct VertexLight {
-    pub reflected: Vec<Reflected>,
-    needed: Vec<bool>,
-}
-
-impl VertexLight {
-    /// Lights the corners of every triangle `vis` holds.
-    pub fn update(&mut self, vis: &Visibility, surface: &Surface, pose: &Pose, lighting: &Lighting, eye: &Point3<f32>) {
-        let n = pose.positions.len();
-        self.reflected.resize(n, Reflected::default());
-        self.needed.resize(n, false);
-        let [x0, x1, y0, y1] = vis.drawn;
-        let mut last = EMPTY;
-        for y in y0..y1 {
-            for &id in &vis.id[(y * vis.width + x0) * 4..(y * vis.width + x1) * 4] {
-                if id != EMPTY && id != last {
-                    for v in surface.triangles[id as usize] {
-                        self.needed[v as usize] = true;
-                    }
-                    last = id;
+    /// What a point lit by `light` reflects towards `eye`; `shininess` scales its highlights.
+    pub fn reflected(&self, light: &Irradiance, position: &Point3<f32>, normal: &Vector3<f32>, eye: &Point3<f32>, shininess: f32) -> Reflected {
+        let mut specular = [0.0; 3];
+        if shininess > 0.0 && light.sun + light.spot > 0.0 {
+            let view = (eye - position).normalize();
+            let lights = self.lights;
+            for (to_light, colour, lit) in [(self.to_sun(), lights.sun_colour, light.sun), (light.to_spot, lights.spot_colour, light.spot)] {
+                if lit > 0.0 {
+                    let highlight = shininess * lit * (to_light + view).normalize().dot(normal).max(0.0).powi(BODY_SHININESS);
+                    specular.iter_mut().zip(colour).for_each(|(s, c)| *s += c * highlight);
                 }
             }
         }
-        for (v, needed) in self.needed.iter_mut().enumerate() {
-            if std::mem::take(needed) {
-                let normal = pose.normals[v].try_normalize(1e-12).unwrap_or(Vector3::z());
-                self.reflected[v] = lighting.reflect(&pose.positions[v], &normal, eye, surface.specular);
+        Reflected { diffuse: light.diffuse, specular }
+    }
+
+    /// Both at once, for a point of a triangle lit per pixel.
+    pub fn reflect(&self, position: &Point3<f32>, normal: &Vector3<f32>, eye: &Point3<f32>, shininess: f32) -> Reflected {
+        let view = eye - position;
+        // Interpolated normals can turn away at silhouettes; light the side that is seen.
+        let facing = normal.dot(&view);
+        let n = if facing < 0.0 { normal - view * (2.0 * facing / view.norm_squared()) } else { *normal };
+        self.reflected(&self.irradiance(position, &n), position, &n, eye, shininess)
+    }
+
+    /// The light reaching every vertex, on `threads` threads.
+    pub fn irradiance_per_vertex(&self, pose: &Pose, threads: usize, out: &mut Vec<Irradiance>) {
+        out.resize(pose.positions.len(), Irradiance::default());
+        let chunk = pose.positions.len().div_ceil(threads.max(1)).max(1);
+        let light = |(out, (positions, normals)): (&mut [Irradiance], (&[Point3<f32>], &[Vector3<f32>]))| {
+            for ((o, p), n) in out.iter_mut().zip(positions).zip(normals) {
+                *o = self.irradiance(p, &n.try_normalize(1e-12).unwrap_or(Vector3::z()));
             }
-        }
+        };
+        let mut parts = out.chunks_mut(chunk).zip(pose.positions.chunks(chunk).zip(pose.normals.chunks(chunk)));
+        let last = parts.next_back();
+        std::thread::scope(|s| {
+            parts.for_each(|part| {
+                s.spawn(move || light(part));
+            });
+            last.map(light);
+        });
+    }
+}
+
+/// Per vertex, what it reflects towards one view's camera.
+#[derive(Default)]
+pub struct VertexLight {
+    pub reflected: Vec<Reflected>,
+}
+
+impl VertexLight {
+    /// Adds each vertex's highlights as seen from `eye` to the light reaching it.
+    pub fn update(&mut self, irradiance: &[Irradiance], pose: &Pose, shininess: f32, lighting: &Lighting, eye: &Point3<f32>) {
+        self.reflected.clear();
+        self.reflected.extend(irradiance.iter().zip(&pose.positions).zip(&pose.normals).map(|((light, p), n)| {
+            lighting.reflected(light, p, &n.try_normalize(1e-12).unwrap_or(Vector3::z()), eye, shininess)
+        }));
     }
 }
