@@ -9,7 +9,7 @@ use crate::camera::{Camera, Subject};
 use crate::ground::{GroundRow, GroundView};
 use crate::raster::{clip_near, Cull, ScreenTriangle, Visibility, EMPTY, SAMPLES};
 use crate::scene::{linear_to_srgb, Lights, Pose, Stage, Surface};
-use crate::shading::{Irradiance, Lighting, Reflected, VertexLight};
+use crate::shading::{unit, Irradiance, Lighting, Reflected, VertexLight};
 use crate::shadow::ShadowMap;
 
 /// Nearest distance drawn in front of a camera, in metres.
@@ -340,7 +340,7 @@ impl Shared<'_> {
             let pose = self.pose;
             let mix = |p: [Vector3<f32>; 3]| p[0] * w[0] + p[1] * w[1] + p[2] * w[2];
             let position = Point3::from(mix([pose.positions[i].coords, pose.positions[j].coords, pose.positions[k].coords]));
-            let normal = mix([pose.normals[i], pose.normals[j], pose.normals[k]]).try_normalize(1e-12).unwrap_or(Vector3::z());
+            let normal = unit(&mix([pose.normals[i], pose.normals[j], pose.normals[k]]));
             self.scene.reflect(&position, &normal, &view.eye, surface.specular)
         };
         reflected.colour(albedo)

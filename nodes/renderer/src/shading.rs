@@ -109,21 +109,28 @@ impl Lighting<'_> {
     /// The light reaching every vertex, on `threads` threads.
     pub fn irradiance_per_vertex(&self, pose: &Pose, threads: usize, out: &mut Vec<Irradiance>) {
         out.resize(pose.positions.len(), Irradiance::default());
-        let chunk = pose.positions.len().div_ceil(threads.max(1)).max(1);
-        let light = |(out, (positions, normals)): (&mut [Irradiance], (&[Point3<f32>], &[Vector3<f32>]))| {
-            for ((o, p), n) in out.iter_mut().zip(positions).zip(normals) {
-                *o = self.irradiance(p, &n.try_normalize(1e-12).unwrap_or(Vector3::z()));
+        let chunk = out.len().div_ceil(threads.max(1)).max(1);
+        let light = |start: usize, out: &mut [Irradiance]| {
+            for (v, o) in (start..).zip(out) {
+                *o = self.irradiance(&pose.positions[v], &unit(&pose.normals[v]));
             }
         };
-        let mut parts = out.chunks_mut(chunk).zip(pose.positions.chunks(chunk).zip(pose.normals.chunks(chunk)));
-        let last = parts.next_back();
         std::thread::scope(|s| {
-            parts.for_each(|part| {
-                s.spawn(move || light(part));
-            });
-            last.map(light);
+            let mut parts = out.chunks_mut(chunk).enumerate();
+            let first = parts.next();
+            for (i, part) in parts {
+                s.spawn(move || light(i * chunk, part));
+            }
+            if let Some((_, part)) = first {
+                light(0, part);
+            }
         });
     }
+}
+
+/// A normal scaled to unit length (up, if it has none).
+pub fn unit(normal: &Vector3<f32>) -> Vector3<f32> {
+    normal.try_normalize(1e-12).unwrap_or(Vector3::z())
 }
 
 /// Per vertex, what it reflects towards one view's camera.
@@ -137,7 +144,7 @@ impl VertexLight {
     pub fn update(&mut self, irradiance: &[Irradiance], pose: &Pose, shininess: f32, lighting: &Lighting, eye: &Point3<f32>) {
         self.reflected.clear();
         self.reflected.extend(irradiance.iter().zip(&pose.positions).zip(&pose.normals).map(|((light, p), n)| {
-            lighting.reflected(light, p, &n.try_normalize(1e-12).unwrap_or(Vector3::z()), eye, shininess)
+            lighting.reflected(light, p, &unit(n), eye, shininess)
         }));
     }
 }
