@@ -189,7 +189,6 @@ impl Shared<'_> {
         let width = k.width;
         let [x0, x1, y0, y1] = vis.drawn;
         let mut ground_bits = vec![0u8; width];
-        let mut linear: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; width]);
         let mut indices: [Vec<u16>; 3] = std::array::from_fn(|_| vec![0; width]);
         let mut rgb = vec![0u8; width * k.height * 3];
         for (y, out) in rgb.chunks_exact_mut(width * 3).enumerate() {
@@ -215,15 +214,18 @@ impl Shared<'_> {
             if span.is_empty() {
                 continue;
             }
-            // First as if there were no body and every pixel were all ground or all sky...
-            for (channel, linear) in linear.iter_mut().enumerate() {
-                let linear = &mut linear[span.clone()];
+            // First as if there were no body and every pixel were all ground or all sky, as
+            // table indices (in vector loops)...
+            for (channel, indices) in indices.iter_mut().enumerate() {
+                let indices = &mut indices[span.clone()];
+                let sky = lut_index(sky[channel]);
                 if has_ground {
-                    for ((l, g), bits) in linear.iter_mut().zip(&ground_row.colour[channel][span.clone()]).zip(&ground_bits[span.clone()]) {
-                        *l = if *bits == ALL_SAMPLES { *g } else { sky[channel] };
+                    for ((i, g), bits) in indices.iter_mut().zip(&ground_row.colour[channel][span.clone()]).zip(&ground_bits[span.clone()]) {
+                        let ground = lut_index(*g);
+                        *i = if *bits == ALL_SAMPLES { ground } else { sky };
                     }
                 } else {
-                    linear.fill(sky[channel]);
+                    indices.fill(sky);
                 }
             }
             // ...then the body's box and the horizon's pixels, sample by sample.
@@ -233,13 +235,7 @@ impl Shared<'_> {
                 if body || (bits != 0 && bits != ALL_SAMPLES) {
                     let centre_ground = has_ground.then(|| std::array::from_fn(|channel| ground_row.colour[channel][x]));
                     let colour = self.pixel(&view, x, y, bits, body, &sky, centre_ground);
-                    (0..3).for_each(|channel| linear[channel][x] = colour[channel]);
-                }
-            }
-            // Table indices in a vector loop, then the table lookups.
-            for (linear, indices) in linear.iter().zip(&mut indices) {
-                for (l, i) in linear[span.clone()].iter().zip(&mut indices[span.clone()]) {
-                    *i = lut_index(*l);
+                    (0..3).for_each(|channel| indices[channel][x] = lut_index(colour[channel]));
                 }
             }
             let [r, g, b] = indices.each_ref().map(|i| &i[span.clone()]);
