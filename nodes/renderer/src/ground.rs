@@ -89,6 +89,16 @@ fn inside(b: &[f32; 4], x: f32, y: f32) -> bool {
     x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]
 }
 
+/// How much of a map's light reaches a ground point (with `footprint`, that map's).
+#[inline(always)]
+fn lit(map: &ShadowMap, footprint: &[f32; 4], p: &Point3<f32>) -> f32 {
+    if inside(footprint, p.x, p.y) {
+        map.light_at(p, &Vector3::z())
+    } else {
+        1.0
+    }
+}
+
 const NOWHERE: [f32; 4] = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
 const EVERYWHERE: [f32; 4] = [f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY];
 
@@ -143,14 +153,17 @@ impl<'a> GroundView<'a> {
 
     /// Per pixel of row `y`, which of its samples see the ground (bit s for sample s), were
     /// there no body; whether any pixel sees it with some samples only (the horizon).
+    #[inline(always)]
     pub fn coverage(&self, y: usize, samples: &[[f32; 2]; 4], bits: &mut [u8]) -> bool {
         let [a, b, c] = self.plane;
         let rows = samples.map(|o| a * o[0] + b * (y as f32 + o[1]) + c);
+        let mut horizon = false;
         for (x, bits) in bits.iter_mut().enumerate() {
             let g = a * x as f32;
-            *bits = (0..4).map(|s| ((g + rows[s] > FAR) as u8) << s).sum();
+            *bits = (g + rows[0] > FAR) as u8 | ((g + rows[1] > FAR) as u8) << 1 | ((g + rows[2] > FAR) as u8) << 2 | ((g + rows[3] > FAR) as u8) << 3;
+            horizon |= (*bits != 0) & (*bits != 0b1111);
         }
-        bits.iter().any(|&b| b != 0 && b != 0b1111)
+        horizon
     }
 
     /// Where the ray through a point of the screen meets the ground.
@@ -162,20 +175,21 @@ impl<'a> GroundView<'a> {
     }
 
     /// The colour at a ground point, shadows included.
-    #[inline]
+    #[inline(always)]
     fn shaded(&self, x: f32, y: f32) -> [f32; 3] {
         let p = Point3::new(x, y, self.scene.stage.ground_height as f32);
-        let lit = |map: &ShadowMap, footprint: &[f32; 4]| if inside(footprint, x, y) { map.light_at(&p, &Vector3::z()) } else { 1.0 };
-        self.light.colour(x, y, lit(self.scene.sun, &self.footprints[0]), lit(self.scene.spot, &self.footprints[1]))
+        self.light.colour(x, y, lit(self.scene.sun, &self.footprints[0], &p), lit(self.scene.spot, &self.footprints[1], &p))
     }
 
     /// The ground's colour at one point of the screen.
+    #[inline(always)]
     pub fn at(&self, x: f32, y: f32) -> [f32; 3] {
         let (gx, gy) = self.meet(x, y);
         self.shaded(gx, gy)
     }
 
     /// Shades a row of pixel centres; false, and nothing shaded, when the row sees no ground.
+    #[inline(always)]
     pub fn row(&self, y: usize, width: usize, row: &mut GroundRow) -> bool {
         let y = y as f32 + 0.5;
         if !(self.covers(0.5, y, 0.0) || self.covers(width as f32 - 0.5, y, 0.0)) {

@@ -3,6 +3,7 @@
 //! rasterizer (no GPU here), image topics, video files and contact sheets, and the renderer node.
 
 pub mod camera;
+pub mod cpu;
 pub mod ground;
 pub mod raster;
 pub mod scene;

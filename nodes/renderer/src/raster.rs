@@ -55,7 +55,7 @@ struct Setup {
 }
 
 impl Setup {
-    #[inline]
+    #[inline(always)]
     fn new(t: &ScreenTriangle, cull: Cull, width: usize, height: usize) -> Option<Setup> {
         let [a, b, c] = *t;
         // Screen y points down, so a front face (counter-clockwise as seen) has negative area.
@@ -120,6 +120,7 @@ impl Visibility {
         self.drawn = [self.width, 0, self.height, 0];
     }
 
+    #[inline(always)]
     pub fn triangle(&mut self, t: &ScreenTriangle, id: u32, cull: Cull) {
         let Some(s) = Setup::new(t, cull, self.width, self.height) else { return };
         let [x0, x1, y0, y1] = s.bounds;
@@ -206,6 +207,7 @@ impl DepthMap {
         }
     }
 
+    #[inline(always)]
     pub fn triangle(&mut self, t: &ScreenTriangle, cull: Cull) {
         let Some(s) = Setup::new(t, cull, self.size, self.size) else { return };
         let [x0, x1, y0, y1] = s.bounds;

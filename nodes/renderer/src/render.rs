@@ -30,6 +30,9 @@ pub struct Renderer {
     /// interpolated; larger ones per pixel. At a few pixels a triangle the two look the same,
     /// and lighting each vertex a view sees once costs far less than lighting its pixels.
     pub vertex_lit_area: f32,
+    /// Whether the hot paths run their AVX2 builds where the CPU has them (see [`crate::cpu`];
+    /// off, they run the code for any x86-64, to compare).
+    pub avx2: bool,
     sun: ShadowMap,
     spot: ShadowMap,
     views: Vec<ViewBuffers>,
@@ -66,7 +69,7 @@ fn lut_index(linear: f32) -> u16 {
 impl Renderer {
     pub fn new(lights: Lights, stage: Stage, shadow_map_size: usize, threads: usize) -> Self {
         let to_srgb8 = Box::new(std::array::from_fn(|i| (linear_to_srgb(i as f32 / (LUT_SIZE - 1) as f32) * 255.0).round() as u8));
-        Renderer { lights, stage, threads: threads.max(1), vertex_lit_area: 32.0, sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), irradiance: Vec::new(), to_srgb8 }
+        Renderer { lights, stage, threads: threads.max(1), vertex_lit_area: 32.0, avx2: true, sun: ShadowMap::new(shadow_map_size), spot: ShadowMap::new(shadow_map_size), views: Vec::new(), irradiance: Vec::new(), to_srgb8 }
     }
 
     /// Where the spot light hangs: above the subject.
@@ -84,17 +87,18 @@ impl Renderer {
         let middle = Point3::new(subject.centre[0], subject.centre[1], subject.ground + subject.height / 2.0);
         let radius = (subject.height / 2.0).hypot(subject.reach) * 1.1;
         let spot_eye = self.spot_eye(subject);
+        let avx2 = self.avx2;
         if self.lights.shadows {
             self.sun.directional(self.lights.sun_direction, middle, radius);
             self.spot.spot(spot_eye, middle, radius);
             let (sun, spot) = (&mut self.sun, &mut self.spot);
             std::thread::scope(|s| {
                 if self.threads > 1 {
-                    s.spawn(|| sun.draw(surface, pose));
+                    s.spawn(|| sun.draw(surface, pose, avx2));
                 } else {
-                    sun.draw(surface, pose);
+                    sun.draw(surface, pose, avx2);
                 }
-                spot.draw(surface, pose);
+                spot.draw(surface, pose, avx2);
             });
         }
         self.views.resize_with(cameras.len(), ViewBuffers::default);
@@ -104,7 +108,7 @@ impl Renderer {
             }
         }
         let mut views = std::mem::take(&mut self.views);
-        let scene = Lighting { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone() };
+        let scene = Lighting { lights: &self.lights, stage: &self.stage, sun: &self.sun, spot: &self.spot, spot_eye: spot_eye.cast(), cone: self.lights.cone(), avx2 };
         scene.irradiance_per_vertex(pose, self.threads, &mut self.irradiance);
         let shared = Shared { scene: &scene, surface, pose, irradiance: &self.irradiance, vertex_lit_area: self.vertex_lit_area, to_srgb8: &self.to_srgb8 };
         let mut frames: Vec<Option<Frame>> = (0..cameras.len()).map(|_| None).collect();
@@ -114,7 +118,7 @@ impl Renderer {
                 let shared = &shared;
                 s.spawn(move || {
                     for ((v, c), f) in views.iter_mut().zip(cameras).zip(frames) {
-                        *f = Some(shared.view(v, c));
+                        *f = Some(shared.view_fastest(v, c));
                     }
                 });
             }
@@ -156,6 +160,7 @@ impl View<'_> {
 impl Shared<'_> {
     /// The body's triangles into the visibility buffer; its vertices in camera coordinates and
     /// on screen (x, y, inverse depth; NaN behind the near plane).
+    #[inline(always)]
     fn draw_body(&self, vis: &mut Visibility, camera: &Camera) -> (Vec<Vector3<f32>>, Vec<[f32; 3]>) {
         let k = &camera.intrinsics;
         vis.clear();
@@ -176,6 +181,23 @@ impl Shared<'_> {
         (in_camera, projected)
     }
 
+    /// [`Self::view`], with AVX2 where the CPU has it (see [`crate::cpu`]).
+    fn view_fastest(&self, buffers: &mut ViewBuffers, camera: &Camera) -> Frame {
+        #[cfg(target_arch = "x86_64")]
+        if self.scene.avx2 && crate::cpu::has_avx2() {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { self.view_avx2(buffers, camera) };
+        }
+        self.view(buffers, camera)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn view_avx2(&self, buffers: &mut ViewBuffers, camera: &Camera) -> Frame {
+        self.view(buffers, camera)
+    }
+
+    #[inline(always)]
     fn view(&self, buffers: &mut ViewBuffers, camera: &Camera) -> Frame {
         let (in_camera, projected) = self.draw_body(&mut buffers.vis, camera);
         let eye: Point3<f32> = camera.eye().cast();
@@ -195,7 +217,11 @@ impl Shared<'_> {
             // The sky by the elevation at the row's centre: a gradient needs no more.
             let centre = to_world * view.ray(view.principal[0], y as f32 + 0.5);
             let sky = self.scene.stage.sky(centre.z / centre.norm());
-            let has_ground = ground.as_ref().is_some_and(|g| g.row(y, width, &mut ground_row));
+            // (Not a closure: it would be compiled without the caller's CPU features.)
+            let has_ground = match &ground {
+                Some(g) => g.row(y, width, &mut ground_row),
+                None => false,
+            };
             let horizon = match &ground {
                 Some(g) => g.coverage(y, &SAMPLES, &mut ground_bits),
                 None => {
@@ -251,18 +277,16 @@ impl Shared<'_> {
     /// nearer than the ground, else the ground where `ground_bits` says it is seen, else the
     /// sky), each surface shaded once and weighed by its samples.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn pixel(&self, view: &View, x: usize, y: usize, ground_bits: u8, body: bool, sky: &[f32; 3], centre_ground: Option<[f32; 3]>) -> [f32; 3] {
         let base = (y * view.vis.width + x) * 4;
         let (fx, fy) = (x as f32, y as f32);
-        let seen: [u32; 4] = std::array::from_fn(|s| {
+        let mut seen = [EMPTY; 4];
+        for (s, seen) in seen.iter_mut().enumerate() {
             let (id, depth) = if body { (view.vis.id[base + s], view.vis.inverse_depth[base + s]) } else { (EMPTY, 0.0) };
             let ground = ground_bits & (1 << s) != 0 && (id == EMPTY || view.ground.is_some_and(|g| g.covers(fx + SAMPLES[s][0], fy + SAMPLES[s][1], depth)));
-            if ground {
-                GROUND
-            } else {
-                id
-            }
-        });
+            *seen = if ground { GROUND } else { id };
+        }
         if seen.iter().all(|&s| s == seen[0]) {
             return match (seen[0], centre_ground) {
                 (GROUND, Some(c)) => c,
@@ -293,6 +317,7 @@ impl Shared<'_> {
     }
 
     /// The colour of what a sample sees at a point of the screen.
+    #[inline(always)]
     fn sample(&self, view: &View, seen: u32, x: f32, y: f32, sky: &[f32; 3]) -> [f32; 3] {
         match seen {
             SKY => *sky,
@@ -303,6 +328,7 @@ impl Shared<'_> {
 
     /// The body where a camera ray meets triangle `id`, its attributes interpolated with
     /// perspective-correct barycentric weights (from the ray's intersection with the plane).
+    #[inline(always)]
     fn body(&self, view: &View, id: usize, ray: &Vector3<f32>) -> [f32; 3] {
         let t = self.surface.triangles[id];
         let [a, b, c] = t.map(|i| view.in_camera[i as usize]);

@@ -84,7 +84,7 @@ impl Texture {
     /// Bilinear in the mipmap level whose texels best match `footprint`, the area (in texels
     /// of the full image) that the pixel being shaded covers; clamped at the borders, texel
     /// centres at half-integers.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, uv: [f32; 2], footprint: f32) -> [f32; 3] {
         // Level k's texels cover 4^k of the image's: the nearest k to log4(footprint), from
         // the float's exponent (max takes NaN to 1).

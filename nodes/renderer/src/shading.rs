@@ -20,6 +20,8 @@ pub struct Lighting<'a> {
     pub spot: &'a ShadowMap,
     pub spot_eye: Point3<f32>,
     pub cone: SpotCone,
+    /// Whether to run the AVX2 builds where the CPU has them (see [`crate::cpu`]).
+    pub avx2: bool,
 }
 
 /// The light a point sends to the eye, before its colour: what the albedo is multiplied by,
@@ -31,11 +33,13 @@ pub struct Reflected {
 }
 
 impl Reflected {
+    #[inline(always)]
     pub fn colour(&self, albedo: [f32; 3]) -> [f32; 3] {
         std::array::from_fn(|k| albedo[k] * self.diffuse[k] + self.specular[k])
     }
 
     /// Weighed by barycentric weights.
+    #[inline(always)]
     pub fn mix(corners: [&Reflected; 3], w: [f32; 3]) -> Reflected {
         let mix = |f: fn(&Reflected) -> [f32; 3]| std::array::from_fn(|k| f(corners[0])[k] * w[0] + f(corners[1])[k] * w[1] + f(corners[2])[k] * w[2]);
         Reflected { diffuse: mix(|r| r.diffuse), specular: mix(|r| r.specular) }
@@ -59,29 +63,30 @@ impl Lighting<'_> {
     }
 
     /// The light reaching a point with unit `normal`.
+    #[inline(always)]
     pub fn irradiance(&self, position: &Point3<f32>, normal: &Vector3<f32>) -> Irradiance {
         let lights = self.lights;
         let up = 0.5 + 0.5 * normal.z;
         let mut diffuse = std::array::from_fn(|k| lights.ground_ambient[k] * (1.0 - up) + lights.sky_ambient[k] * up);
-        let mut arriving = |to_light: Vector3<f32>, colour: [f32; 3], strength: f32, shadow: &ShadowMap| {
-            let lambert = normal.dot(&to_light);
-            if lambert <= 0.0 || strength <= 0.0 {
-                return 0.0;
-            }
-            let lit = strength * if lights.shadows { shadow.light_at(position, normal) } else { 1.0 };
-            for (d, c) in diffuse.iter_mut().zip(colour) {
-                *d += c * lambert * lit;
-            }
-            lit
-        };
-        let sun = arriving(self.to_sun(), lights.sun_colour, 1.0, self.sun);
         let to_spot = (self.spot_eye - position).normalize();
         // The spot points straight down.
-        let spot = arriving(to_spot, lights.spot_colour, self.cone.strength(to_spot.z), self.spot);
+        let sources = [(self.to_sun(), lights.sun_colour, 1.0, self.sun), (to_spot, lights.spot_colour, self.cone.strength(to_spot.z), self.spot)];
+        let mut arriving = [0.0; 2];
+        for ((to_light, colour, strength, shadow), arriving) in sources.into_iter().zip(&mut arriving) {
+            let lambert = normal.dot(&to_light);
+            if lambert > 0.0 && strength > 0.0 {
+                *arriving = strength * if lights.shadows { shadow.light_at(position, normal) } else { 1.0 };
+                for (d, c) in diffuse.iter_mut().zip(colour) {
+                    *d += c * lambert * *arriving;
+                }
+            }
+        }
+        let [sun, spot] = arriving;
         Irradiance { diffuse, sun, spot, to_spot }
     }
 
     /// What a point lit by `light` reflects towards `eye`; `shininess` scales its highlights.
+    #[inline(always)]
     pub fn reflected(&self, light: &Irradiance, position: &Point3<f32>, normal: &Vector3<f32>, eye: &Point3<f32>, shininess: f32) -> Reflected {
         let mut specular = [0.0; 3];
         if shininess > 0.0 && light.sun + light.spot > 0.0 {
@@ -98,6 +103,7 @@ impl Lighting<'_> {
     }
 
     /// Both at once, for a point of a triangle lit per pixel.
+    #[inline(always)]
     pub fn reflect(&self, position: &Point3<f32>, normal: &Vector3<f32>, eye: &Point3<f32>, shininess: f32) -> Reflected {
         let view = eye - position;
         // Interpolated normals can turn away at silhouettes; light the side that is seen.
@@ -110,21 +116,39 @@ impl Lighting<'_> {
     pub fn irradiance_per_vertex(&self, pose: &Pose, threads: usize, out: &mut Vec<Irradiance>) {
         out.resize(pose.positions.len(), Irradiance::default());
         let chunk = out.len().div_ceil(threads.max(1)).max(1);
-        let light = |start: usize, out: &mut [Irradiance]| {
-            for (v, o) in (start..).zip(out) {
-                *o = self.irradiance(&pose.positions[v], &unit(&pose.normals[v]));
-            }
-        };
         std::thread::scope(|s| {
             let mut parts = out.chunks_mut(chunk).enumerate();
             let first = parts.next();
             for (i, part) in parts {
-                s.spawn(move || light(i * chunk, part));
+                s.spawn(move || self.irradiance_from(pose, i * chunk, part));
             }
             if let Some((_, part)) = first {
-                light(0, part);
+                self.irradiance_from(pose, 0, part);
             }
         });
+    }
+
+    /// The light reaching the vertices from `start` on, with AVX2 where the CPU has it.
+    fn irradiance_from(&self, pose: &Pose, start: usize, out: &mut [Irradiance]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 && crate::cpu::has_avx2() {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { self.irradiance_from_avx2(pose, start, out) };
+        }
+        self.irradiance_from_any(pose, start, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn irradiance_from_avx2(&self, pose: &Pose, start: usize, out: &mut [Irradiance]) {
+        self.irradiance_from_any(pose, start, out)
+    }
+
+    #[inline(always)]
+    fn irradiance_from_any(&self, pose: &Pose, start: usize, out: &mut [Irradiance]) {
+        for (v, o) in (start..).zip(out) {
+            *o = self.irradiance(&pose.positions[v], &unit(&pose.normals[v]));
+        }
     }
 }
 

@@ -79,8 +79,25 @@ impl ShadowMap {
         self.bias = (2.0 * distance / focal) as f32;
     }
 
-    /// Draws the faces turned to the light: of a closed body, those are the nearest to it.
-    pub fn draw(&mut self, surface: &Surface, pose: &Pose) {
+    /// Draws the faces turned to the light: of a closed body, those are the nearest to it;
+    /// with `avx2` (where the CPU has it), in the AVX2 build.
+    pub fn draw(&mut self, surface: &Surface, pose: &Pose, avx2: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if avx2 && crate::cpu::has_avx2() {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { self.draw_avx2(surface, pose) };
+        }
+        self.draw_any(surface, pose)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn draw_avx2(&mut self, surface: &Surface, pose: &Pose) {
+        self.draw_any(surface, pose)
+    }
+
+    #[inline(always)]
+    fn draw_any(&mut self, surface: &Surface, pose: &Pose) {
         self.map.clear();
         let projected: Vec<[f32; 3]> = pose.positions.iter().map(|p| self.project(p)).map(|[x, y, depth]| [x, y, self.nearness_at(depth)]).collect();
         for t in &surface.triangles {
@@ -91,7 +108,7 @@ impl ShadowMap {
 
     /// How much of the light reaches `p` (0 in shadow, 1 lit), filtered over 3 × 3 texels.
     /// `normal` moves the lookup off the surface, so that a surface does not shadow itself.
-    #[inline]
+    #[inline(always)]
     pub fn light_at(&self, p: &Point3<f32>, normal: &Vector3<f32>) -> f32 {
         let m = &self.map;
         let [x, y, depth] = self.project(&(p + normal * self.bias));
@@ -193,7 +210,7 @@ mod tests {
             } else {
                 s.directional(-Vector3::z(), Point3::new(0.0, 0.0, 0.5), 1.0);
             }
-            s.draw(&surface, &pose);
+            s.draw(&surface, &pose, true);
             let light = |x: f32, z: f32| s.light_at(&Point3::new(x, 0.1, z), &up);
             assert!(light(0.0, 0.0) < 1e-6, "under the plate (spot: {from_spot})");
             assert!(light(0.6, 0.0) > 1.0 - 1e-6, "beside it");
@@ -227,7 +244,7 @@ mod tests {
         let direction = Vector3::new(1.0, 0.0, -1.0).normalize();
         let mut s = ShadowMap::new(256);
         s.directional(direction, Point3::new(0.0, 0.0, 0.5), 1.5);
-        s.draw(&surface, &pose);
+        s.draw(&surface, &pose, true);
         let up = Vector3::z();
         // At 45° the shadow of a plate 1 m up lands 1 m further along x.
         assert!(s.light_at(&Point3::new(1.0, 0.0, 0.0), &up) < 1e-6);

@@ -194,3 +194,20 @@ fn lighting_the_corners_of_small_triangles_looks_like_lighting_every_pixel() {
     let (darkest, brightest) = (reds.iter().min().unwrap(), reds.iter().max().unwrap());
     assert!(reds.len() > 5_000 && *darkest < 140 && *brightest > 240, "{} body pixels from {darkest} to {brightest}", reds.len());
 }
+
+#[test]
+fn the_avx2_build_draws_the_same_pixels_as_the_baseline_one() {
+    let parts = vec![sphere(Point3::new(0.0, 0.0, 1.0), 0.35, 48, 96), sphere(Point3::new(0.1, 0.4, 1.2), 0.1, 24, 48)];
+    let (mut surface, pose) = body(parts, [0.7, 0.5, 0.4]);
+    surface.specular = 0.3;
+    let subject = Subject { centre: [0.0, 0.0], ground: 0.0, height: 1.7, reach: 0.6 };
+    let cameras: Vec<Camera> = a2v_renderer::camera::paper_views(128, 40.0).iter().map(|s| s.camera(&subject)).collect();
+    let render = |avx2: bool| {
+        let mut renderer = Renderer::new(Lights::default(), Stage::default(), 512, 2);
+        renderer.avx2 = avx2;
+        renderer.render(&surface, &pose, &cameras, &subject)
+    };
+    for (fast, baseline) in render(true).iter().zip(&render(false)) {
+        assert!(fast.rgb == baseline.rgb, "the two builds differ");
+    }
+}
