@@ -49,23 +49,30 @@ pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -
         surface.triangles.len(),
         poses.len()
     );
+    let time = |size: usize, count: usize, shadows: bool, threads: usize, avx2: bool| {
+        let mut renderer = Renderer::new(Lights { shadows, ..Lights::default() }, Stage::default(), 1024, threads);
+        renderer.avx2 = avx2;
+        let specs = &paper_views(size, 40.0)[..count];
+        let mut render = |pose: &Pose| {
+            let s = subject(pose);
+            let cameras: Vec<_> = specs.iter().map(|c| c.camera(&s)).collect();
+            renderer.render(&surface, pose, &cameras, &s)
+        };
+        render(&poses[0]);
+        let clock = Instant::now();
+        for pose in &poses {
+            std::hint::black_box(render(pose));
+        }
+        clock.elapsed().as_secs_f64() * 1e3 / poses.len() as f64
+    };
+    let row = |label: String, ms: f64| format!("| {label} | {ms:.1} | {:.1} |\n", 1e3 / ms);
     for (size, count, shadows) in [(512, 4, true), (512, 4, false), (512, 1, true), (256, 4, true)] {
         for threads in [1, cores].into_iter().collect::<std::collections::BTreeSet<_>>() {
-            let mut renderer = Renderer::new(Lights { shadows, ..Lights::default() }, Stage::default(), 1024, threads);
-            let specs = &paper_views(size, 40.0)[..count];
-            let mut render = |pose: &Pose| {
-                let s = subject(pose);
-                let cameras: Vec<_> = specs.iter().map(|c| c.camera(&s)).collect();
-                renderer.render(&surface, pose, &cameras, &s)
-            };
-            render(&poses[0]);
-            let clock = Instant::now();
-            for pose in &poses {
-                std::hint::black_box(render(pose));
-            }
-            let ms = clock.elapsed().as_secs_f64() * 1e3 / poses.len() as f64;
-            out += &format!("| {count} × {size}² | {} | {threads} | {ms:.1} | {:.1} |\n", if shadows { "yes" } else { "no" }, 1e3 / ms);
+            out += &row(format!("{count} × {size}² | {} | {threads}", if shadows { "yes" } else { "no" }), time(size, count, shadows, threads, true));
         }
+    }
+    if a2v_renderer::cpu::has_avx2() {
+        out += &row(format!("4 × 512² | yes | {cores}, without AVX2"), time(512, 4, true, cores, false));
     }
     let mut renderer = Renderer::new(Lights::default(), Stage::default(), 1024, cores);
     let pose = &poses[poses.len() / 2];
