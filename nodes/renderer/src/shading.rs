@@ -165,10 +165,12 @@ pub struct VertexLight {
 
 impl VertexLight {
     /// Adds each vertex's highlights as seen from `eye` to the light reaching it.
+    #[inline(always)]
     pub fn update(&mut self, irradiance: &[Irradiance], pose: &Pose, shininess: f32, lighting: &Lighting, eye: &Point3<f32>) {
-        self.reflected.clear();
-        self.reflected.extend(irradiance.iter().zip(&pose.positions).zip(&pose.normals).map(|((light, p), n)| {
-            lighting.reflected(light, p, &unit(n), eye, shininess)
-        }));
+        // A loop, not an iterator's map: it runs in the AVX2 build (see `crate::cpu`).
+        self.reflected.resize(irradiance.len(), Reflected::default());
+        for (((r, light), p), n) in self.reflected.iter_mut().zip(irradiance).zip(&pose.positions).zip(&pose.normals) {
+            *r = lighting.reflected(light, p, &unit(n), eye, shininess);
+        }
     }
 }
