@@ -50,6 +50,8 @@ launch:
     param:
     - {name: avatar, value: $(var avatar)}
     - {name: marker_rate, value: $(var marker_rate)}
+    # The renderer and the recorder, so that the bag holds every mesh.
+    - {name: mesh_subscribers, value: 2}
 
 - node:
     pkg: a2v
@@ -60,6 +62,8 @@ launch:
     - {name: video, value: $(var video)}
     # Paced, it is never sent more than it can draw: draw each mesh.
     - {name: every_mesh, value: $(var every_mesh)}
+    # The recorder, so that the bag holds every frame's images.
+    - {name: image_subscribers, value: 1}
     - {name: output, value: $(var out)/videos}
 
 - node:

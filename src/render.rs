@@ -85,10 +85,67 @@ pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -
     }
     sheet.image().save(picture)?;
     out += &format!("\nThe four views of one frame: {}\n", picture.display());
+    out += &gif_videos(&surface, &poses, &picture.with_file_name("render_front.gif"))?;
     if let Some(python) = pyrender {
         out += &beside_pyrender(python, &surface, pose, &picture.with_file_name("render_views_pyrender.png"))?;
     }
     Ok(out)
+}
+
+/// The front view's GIF: the whole encoder (palette, changed rectangle, LZW) a frame, and its
+/// LZW beside the gif crate's (weezl) on the same stored frames.
+fn gif_videos(surface: &Surface, poses: &[Pose], path: &std::path::Path) -> Result<String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut renderer = Renderer::new(Lights::default(), Stage::default(), 1024, cores);
+    let front = &paper_views(512, 40.0)[..1];
+    let images: Vec<_> = poses
+        .iter()
+        .map(|pose| {
+            let s = subject(pose);
+            let cameras: Vec<_> = front.iter().map(|c| c.camera(&s)).collect();
+            video::to_image(&renderer.render(surface, pose, &cameras, &s)[0])
+        })
+        .collect();
+    let clock = Instant::now();
+    let gif = video::Gif::create(path, 20.0)?;
+    for image in images {
+        gif.push(image)?;
+    }
+    let frames = gif.finish()?;
+    let whole = clock.elapsed().as_secs_f64() * 1e3 / frames as f64;
+    // The palette indices of each stored frame (its changed rectangle), as read back.
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder = options.read_info(std::io::BufReader::new(std::fs::File::open(path)?))?;
+    let mut stored = Vec::new();
+    while let Some(frame) = decoder.read_next_frame()? {
+        stored.push(frame.buffer.to_vec());
+    }
+    let pixels = stored.iter().map(Vec::len).sum::<usize>() as f64 / stored.len() as f64;
+    let (mut lzw, mut ours_bytes, mut weezl_bytes) = (video::lzw::Lzw::default(), 0, 0);
+    let clock = Instant::now();
+    for indices in &stored {
+        let mut data = Vec::new();
+        lzw.encode(indices, &mut data);
+        ours_bytes += data.len();
+    }
+    let ours = clock.elapsed().as_secs_f64() * 1e3 / stored.len() as f64;
+    let clock = Instant::now();
+    for indices in &stored {
+        let mut frame = gif::Frame { buffer: std::borrow::Cow::Borrowed(indices), ..Default::default() };
+        frame.make_lzw_pre_encoded();
+        weezl_bytes += frame.buffer.len();
+    }
+    let weezl = clock.elapsed().as_secs_f64() * 1e3 / stored.len() as f64;
+    let kb = |bytes: usize| bytes as f64 / 1e3 / stored.len() as f64;
+    Ok(format!(
+        "\nThe front view's GIF ({frames} frames of 512², {:.0} kB a frame, on average {:.0}% of the pixels stored): {whole:.2} ms a frame in all.\n\n| LZW of the stored frames | ms a frame | kB a frame |\n|---|---|---|\n| ours (video::lzw) | {ours:.2} | {:.1} |\n| gif crate (weezl) | {weezl:.2} | {:.1} |\n\nThe GIF: {}\n",
+        std::fs::metadata(path)?.len() as f64 / 1e3 / frames as f64,
+        100.0 * pixels / (512.0 * 512.0),
+        kb(ours_bytes),
+        kb(weezl_bytes),
+        path.display()
+    ))
 }
 
 /// Ours and pyrender's on the same frame, views and lights, with vertex colours (pyrender's

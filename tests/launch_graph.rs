@@ -128,6 +128,15 @@ fn demo_graph_records_every_frame_from_action_to_images() {
         let gif = std::fs::File::open(out.join(format!("videos/{view}.gif"))).unwrap();
         let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(gif)).unwrap().into_frames().collect_frames().unwrap();
         assert_eq!(frames.len(), 2 * n, "{view}.gif");
+        // Each frame as shown (laid over the one before) is the recorded image, to the palette's
+        // few levels: what a frame leaves out is what stayed.
+        for (k, (frame, image)) in frames.iter().zip(values_on(&recorded, &format!("/camera/{view}/image_raw"))).enumerate() {
+            let data = image["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as i64);
+            let shown = frame.buffer().pixels().flat_map(|p| [p[0], p[1], p[2]].map(i64::from));
+            let errors: Vec<i64> = shown.zip(data).map(|(a, b)| (a - b).abs()).collect();
+            let mean = errors.iter().sum::<i64>() as f64 / errors.len() as f64;
+            assert!(errors.len() == 96 * 96 * 3 && mean < 3.0, "{view}.gif frame {k}: mean error {mean} over {} values", errors.len());
+        }
     }
     let sheet = image::open(out.join("videos/contact_sheet.png")).unwrap();
     assert_eq!((sheet.width(), sheet.height()), (160 * (2 * n as u32).div_ceil(6), 4 * 160));

@@ -111,6 +111,19 @@ impl Node {
         self.inner.create_subscription(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))
     }
 
+    /// Waits until `publisher` has `count` matched subscriptions, or `limit` passes (false):
+    /// a volatile reader only gets what is sent after it matched.
+    pub async fn wait_for_subscribers<M: Message>(&self, publisher: &Publisher<M>, count: usize, limit: std::time::Duration) -> bool {
+        let deadline = tokio::time::Instant::now() + limit;
+        while publisher.get_subscription_count(&self.inner) < count {
+            if tokio::time::Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+        }
+        true
+    }
+
     pub fn now(&self) -> Time {
         let t = self.inner.time_now();
         Time::from_nanos(t.to_nanos())

@@ -28,6 +28,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
         ParamSpec::new("frame_prefix", "", "the skeleton's tf frame prefix (its generator's frame_prefix), to find its root on /tf"),
         ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second of the stream at most (0: none); each carries the whole mesh"),
+        ParamSpec::new("mesh_subscribers", 0i64, "readers of avatar/mesh to wait for (up to 30 s) before the first mesh (a renderer, a recorder), so that they miss none"),
     ]
 }
 
@@ -103,6 +104,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     let descriptions = node.subscription::<std_msgs::String>("robot_description", qos::latched())?;
     let joints = node.subscription::<JointState>("joint_states", qos::reliable())?;
     let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
+    node.wait_for_subscribers(&mesh_out, usize::try_from(p.i64("mesh_subscribers")).unwrap_or(0), std::time::Duration::from_secs(30)).await;
     let (mut descriptions, mut joints, mut tf) = (std::pin::pin!(descriptions.async_stream()), std::pin::pin!(joints.async_stream()), std::pin::pin!(tf.async_stream()));
     let mut roots = Roots { child: format!("{}base_link", p.str("frame_prefix")), recent: VecDeque::new() };
     let colors = crate::ros::colours(&avatar.body, texture.as_ref());

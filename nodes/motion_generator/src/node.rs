@@ -164,12 +164,8 @@ struct Pace {
 impl Pace {
     async fn new(node: &mut Node, topic: &str, out: &Outputs, subscribers: usize) -> Result<Self> {
         let done = node.subscription::<CameraInfo>(topic, qos::reliable())?;
-        // A volatile reader only gets what is sent after it matched: wait for the readers of
-        // the joint states (bounded: a graph without them should still run).
-        let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
-        while out.joints.get_subscription_count(node.ros()) < subscribers && tokio::time::Instant::now() < deadline {
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
+        // The readers of the joint states (bounded: a graph without them should still run).
+        node.wait_for_subscribers(&out.joints, subscribers, Duration::from_secs(30)).await;
         Ok(Pace { topic: node.resolve(topic), done, timeout: Duration::from_secs(5), first: true })
     }
 

@@ -37,6 +37,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("ffmpeg", "ffmpeg", "the ffmpeg program for mp4"),
         ParamSpec::new("video_fps", 20.0, "frame rate of the videos"),
         ParamSpec::new("sheet_every", 6i64, "the contact sheet shows every Nth frame"),
+        ParamSpec::new("image_subscribers", 0i64, "readers of each view's image_raw to wait for (up to 30 s) before the first frame (a recorder), so that they miss none"),
         ParamSpec::new("every_mesh", false, "draw every mesh, in order (for a paced graph, which sends no more than it can take); false: of meshes that queued while a frame rendered, draw the newest"),
     ]
 }
@@ -103,6 +104,11 @@ pub async fn run(mut node: Node) -> Result<()> {
             video,
             spec,
         });
+    }
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    for view in &views {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        node.wait_for_subscribers(&view.image, usize::try_from(p.i64("image_subscribers")).unwrap_or(0), left).await;
     }
     let mut sheet = output.as_ref().map(|_| ContactSheet::new(usize::try_from(p.i64("sheet_every")).unwrap_or(6), 160));
     let tf_out = node.publisher::<TFMessage>("/tf", qos::reliable())?;

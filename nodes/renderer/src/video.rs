@@ -3,18 +3,19 @@
 //! and a PNG grid of every Nth frame × the views, as the paper's figures show them.
 
 use std::fs::File;
-use std::io::BufWriter;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc;
-use std::thread::JoinHandle;
 
 use anyhow::{bail, Context as _, Result};
-use color_quant::NeuQuant;
 use image::{imageops, RgbImage};
 
 use crate::render::Frame;
+
+mod gif;
+pub mod lzw;
+
+pub use gif::Gif;
 
 pub fn to_image(frame: &Frame) -> RgbImage {
     RgbImage::from_raw(frame.width as u32, frame.height as u32, frame.rgb.clone()).expect("a frame holds width × height pixels")
@@ -116,93 +117,6 @@ impl Mp4 {
     }
 }
 
-/// An animated GIF written while frames come.
-pub struct Gif {
-    path: PathBuf,
-    frames: Option<mpsc::SyncSender<RgbImage>>,
-    encoder: Option<JoinHandle<Result<usize>>>,
-}
-
-/// Palettes are rebuilt when a frame's colours drift from the current one by more than this
-/// (root mean square, in 8-bit levels).
-const PALETTE_DRIFT: f64 = 8.0;
-
-/// 256 colours quantized from one frame (NeuQuant), and for each cell of a 64³ colour cube
-/// (2 levels either way) the nearest of them, so that mapping a pixel is one lookup. Quantizing every frame afresh
-/// took more time than rendering it.
-struct Palette {
-    rgb: Vec<u8>,
-    cells: Vec<u8>,
-}
-
-impl Palette {
-    fn of(image: &RgbImage) -> Self {
-        let rgba: Vec<u8> = image.pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-        let quant = NeuQuant::new(10, 256, &rgba);
-        let centre = |cell: usize, shift: usize| (((cell >> shift) & 63) * 4 + 2) as u8;
-        let cells = (0..64 * 64 * 64).map(|c| quant.index_of(&[centre(c, 12), centre(c, 6), centre(c, 0), 255]) as u8).collect();
-        Palette { rgb: quant.color_map_rgb(), cells }
-    }
-
-    fn index(&self, p: [u8; 3]) -> u8 {
-        self.cells[((p[0] as usize >> 2) << 12) | ((p[1] as usize >> 2) << 6) | (p[2] as usize >> 2)]
-    }
-
-    /// Root mean square error of mapping a sample of the image's pixels, in 8-bit levels.
-    fn error(&self, image: &RgbImage) -> f64 {
-        let sample: Vec<[u8; 3]> = image.pixels().step_by(61).map(|p| p.0).collect();
-        let squares: f64 = sample.iter().map(|p| (0..3).map(|k| (p[k] as f64 - self.rgb[3 * self.index(*p) as usize + k] as f64).powi(2)).sum::<f64>()).sum();
-        (squares / (3 * sample.len().max(1)) as f64).sqrt()
-    }
-}
-
-impl Gif {
-    pub fn create(path: &Path, fps: f64) -> Result<Self> {
-        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let (send, receive) = mpsc::sync_channel::<RgbImage>(8);
-        let centiseconds = (100.0 / fps.clamp(1.0, 100.0)).round() as u16;
-        let shown = path.display().to_string();
-        let encoder = std::thread::spawn(move || -> Result<usize> {
-            let (mut file, mut gif, mut palette) = (Some(BufWriter::new(file)), None, None::<Palette>);
-            let mut count = 0;
-            for image in receive {
-                let (width, height) = (u16::try_from(image.width()), u16::try_from(image.height()));
-                let (Ok(width), Ok(height)) = (width, height) else { bail!("{shown}: a GIF holds at most 65535 × 65535 pixels, not {}×{}", image.width(), image.height()) };
-                if palette.as_ref().is_none_or(|p| p.error(&image) > PALETTE_DRIFT) {
-                    palette = Some(Palette::of(&image));
-                }
-                let palette = palette.as_ref().expect("a palette");
-                let encoder = match &mut gif {
-                    Some(encoder) => encoder,
-                    None => {
-                        let mut encoder = gif::Encoder::new(file.take().expect("one file"), width, height, &[]).with_context(|| format!("cannot write {shown}"))?;
-                        encoder.set_repeat(gif::Repeat::Infinite)?;
-                        gif.insert(encoder)
-                    }
-                };
-                let indices: Vec<u8> = image.pixels().map(|p| palette.index(p.0)).collect();
-                let mut frame = gif::Frame::from_palette_pixels(width, height, indices, palette.rgb.as_slice(), None);
-                frame.delay = centiseconds;
-                encoder.write_frame(&frame).with_context(|| format!("cannot write {shown}"))?;
-                count += 1;
-            }
-            Ok(count)
-        });
-        Ok(Gif { path: path.to_owned(), frames: Some(send), encoder: Some(encoder) })
-    }
-
-    /// Queues a frame; waits while the encoder is 8 frames behind.
-    pub fn push(&self, image: RgbImage) -> Result<()> {
-        self.frames.as_ref().and_then(|f| f.send(image).ok()).with_context(|| format!("the encoder of {} stopped", self.path.display()))
-    }
-
-    /// Writes the rest and closes the file; returns the number of frames.
-    pub fn finish(mut self) -> Result<usize> {
-        self.frames = None;
-        self.encoder.take().expect("finished once").join().map_err(|_| anyhow::anyhow!("the encoder of {} panicked", self.path.display()))?
-    }
-}
-
 /// Every `every`th frame of each view, shrunk to `cell` pixels high: rows are views.
 pub struct ContactSheet {
     pub every: usize,
@@ -251,45 +165,6 @@ mod tests {
 
     fn frame(shade: u8) -> Frame {
         Frame { width: 8, height: 4, rgb: vec![shade; 8 * 4 * 3] }
-    }
-
-    #[test]
-    fn a_gif_holds_every_frame_pushed() {
-        let path = std::env::temp_dir().join(format!("a2v-gif-{}.gif", std::process::id()));
-        let gif = Gif::create(&path, 20.0).unwrap();
-        for k in 0..5 {
-            gif.push(to_image(&frame(k * 40))).unwrap();
-        }
-        assert_eq!(gif.finish().unwrap(), 5);
-        let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(File::open(&path).unwrap())).unwrap();
-        use image::AnimationDecoder as _;
-        let frames = decoder.into_frames().collect_frames().unwrap();
-        assert_eq!(frames.len(), 5);
-        assert_eq!(frames[0].delay().numer_denom_ms(), (50, 1));
-        // Each flat grey within 2 levels (the palette's colour cells), a new palette where the
-        // colours change.
-        for (k, f) in frames.iter().enumerate() {
-            let got = f.buffer().get_pixel(2, 2)[0] as i32;
-            assert!((got - 40 * k as i32).abs() <= 2, "frame {k}: {got}");
-        }
-        std::fs::remove_file(path).unwrap();
-    }
-
-    #[test]
-    fn a_gif_keeps_a_smooth_gradient_within_a_few_levels() {
-        let path = std::env::temp_dir().join(format!("a2v-gif-gradient-{}.gif", std::process::id()));
-        // What a render holds: a sky's gradient above a grey checkerboard.
-        let gradient = RgbImage::from_fn(128, 256, |x, y| if y < 128 { image::Rgb([150 + (y / 4) as u8, 170 + (y / 8) as u8, 220 - (y / 3) as u8]) } else { image::Rgb([[170u8; 3], [140u8; 3]][((x / 16 + y / 16) % 2) as usize]) });
-        let gif = Gif::create(&path, 20.0).unwrap();
-        gif.push(gradient.clone()).unwrap();
-        gif.finish().unwrap();
-        let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(File::open(&path).unwrap())).unwrap();
-        use image::AnimationDecoder as _;
-        let frame = decoder.into_frames().next().unwrap().unwrap();
-        let errors: Vec<i32> = frame.buffer().pixels().zip(gradient.pixels()).flat_map(|(a, b)| (0..3).map(move |k| (a[k] as i32 - b[k] as i32).abs())).collect();
-        let mean = errors.iter().sum::<i32>() as f64 / errors.len() as f64;
-        assert!(mean < 1.5 && *errors.iter().max().unwrap() <= 6, "mean error {mean}, largest {}", errors.iter().max().unwrap());
-        std::fs::remove_file(path).unwrap();
     }
 
     /// The ffmpeg that set-up installs for the tests (PyPI's imageio-ffmpeg, a static build).
