@@ -147,6 +147,9 @@ enum BagCommand {
         output: Option<PathBuf>,
         #[arg(long, default_value = "zstd")]
         compression: ChunkCompression,
+        /// zstd's or lz4's level (0: the library's default, zstd 3).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(0..=22))]
+        compression_level: u32,
         /// Split into a new file after this many bytes.
         #[arg(long)]
         max_bag_size: Option<u64>,
@@ -318,7 +321,7 @@ fn show(v: &a2v_graph::ParameterValue) -> String {
 async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
     let log = |m: String| eprintln!("[INFO] [bag]: {m}");
     match command {
-        BagCommand::Record { topics, all, output, compression, max_bag_size, max_bag_duration, max_messages, duration } => {
+        BagCommand::Record { topics, all, output, compression, compression_level, max_bag_size, max_bag_duration, max_messages, duration } => {
             if topics.is_empty() && !all {
                 anyhow::bail!("name the topics to record, or pass --all");
             }
@@ -334,7 +337,7 @@ async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
                 output: output.clone(),
                 topics,
                 all,
-                bag: BagOptions { compression, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
+                bag: BagOptions { compression, compression_level, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
                 max_messages,
             };
             let context = a2v_graph::context_from_env()?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use a2v_graph::{Node, ParamSpec};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 
 use crate::play::{play, PlayOptions};
 use crate::record::{record, RecordOptions};
@@ -16,6 +16,7 @@ pub fn recorder_params() -> Vec<ParamSpec> {
         ParamSpec::new("output", "bag", "bag folder to create; must not exist"),
         ParamSpec::new("topics", Vec::<String>::new(), "topics to record; empty records all"),
         ParamSpec::new("compression", "zstd", "chunk compression: zstd, lz4 or none"),
+        ParamSpec::new("compression_level", 1i64, "zstd's or lz4's level (0: the library's default, zstd 3); 1 is the fastest of zstd's"),
         ParamSpec::new("max_bag_size", 0i64, "split into a new file after this many bytes; 0 never"),
         ParamSpec::new("max_bag_duration", 0.0, "split into a new file after this many seconds; 0 never"),
         ParamSpec::new("max_messages", 0i64, "stop after this many messages; 0 runs until shutdown"),
@@ -43,6 +44,7 @@ pub fn record_options(node: &Node) -> Result<RecordOptions> {
         all: p.strings("topics").is_empty(),
         bag: BagOptions {
             compression: p.str("compression").parse()?,
+            compression_level: u32::try_from(p.i64("compression_level")).ok().filter(|&l| l <= 22).context("compression_level must be 0..22")?,
             max_file_size: positive(p.i64("max_bag_size")),
             max_file_duration: (p.f64("max_bag_duration") > 0.0).then(|| Duration::from_secs_f64(p.f64("max_bag_duration"))),
             ..BagOptions::default()
