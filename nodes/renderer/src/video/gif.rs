@@ -101,8 +101,18 @@ impl Encoder {
             self.palette = Some(Palette::of(image));
         }
         let palette = self.palette.as_mut().expect("a palette");
-        self.indices.clear();
-        self.indices.extend(image.pixels().map(|p| palette.index(p.0)));
+        // Into a buffer of the right length: extending one from the image's pixel iterator
+        // (of unknown length) checked its capacity at every pixel. Runs of one colour (the
+        // sky's rows, flat ground) skip the table, whose reads missed the cache.
+        self.indices.resize(width * height, 0);
+        let mut last = (u32::MAX, 0);
+        for (index, p) in self.indices.iter_mut().zip(image.as_raw().chunks_exact(3)) {
+            let colour = u32::from_le_bytes([p[0], p[1], p[2], 0]);
+            if colour != last.0 {
+                last = (colour, palette.index([p[0], p[1], p[2]]));
+            }
+            *index = last.1;
+        }
 
         let whole = [0, width, 0, height];
         let [x0, x1, y0, y1] = if fresh { whole } else { changed_box(&self.shown, &self.indices, width) };
