@@ -109,7 +109,8 @@ async fn latched_topics_published_before_recording_are_recorded() {
     latched.async_publish(description.clone()).await.unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    let bag = scratch_dir("latched").join("bag");
+    let scratch = scratch_dir("latched");
+    let bag = scratch.join("bag");
     let recorder = a2v(domain)
         .args(["bag", "record", "-o"])
         .arg(&bag)

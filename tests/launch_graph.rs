@@ -26,7 +26,8 @@ fn values_on(messages: &[serde_json::Value], topic: &str) -> Vec<serde_json::Val
 }
 
 fn replay_records_the_sample_bag(domain: u16, extra: &[&str]) {
-    let out_bag = scratch_dir("launch").join("demo_bag");
+    let scratch = scratch_dir("launch");
+    let out_bag = scratch.join("demo_bag");
     let run = a2v(domain)
         .arg("launch")
         .args(extra)
@@ -61,7 +62,8 @@ fn replay_graph_as_processes_records_what_it_plays() {
 
 #[test]
 fn skeletons_graph_records_a_stream_of_every_action() {
-    let out_bag = scratch_dir("skeletons").join("bag");
+    let scratch = scratch_dir("skeletons");
+    let out_bag = scratch.join("bag");
     let run = a2v(56)
         .args(["--threads", "1", "launch"])
         .arg(repo("launch_configs/skeletons.launch.yaml"))
@@ -86,8 +88,8 @@ const VIEWS: [&str; 4] = ["front", "left", "back", "right"];
 
 /// The demo graph for two actions of `length` frames, small views of the untextured template
 /// (one skin colour, which the checks can tell from sky and ground); returns the output folder.
-fn run_demo(domain: u16, length: usize, extra: &[&str]) -> PathBuf {
-    let out = scratch_dir("demo").join("out");
+fn run_demo(domain: u16, length: usize, extra: &[&str]) -> Scratch {
+    let out = scratch_dir("demo");
     let args = [format!("out:={}", out.display()), "actions:=walk,jump".into(), format!("length:={length}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into(), "video:=gif".into()];
     let run = a2v(domain).args(["--threads", "1", "launch"]).args(extra).arg(repo("launch_configs/demo.launch.yaml")).args(args).output().unwrap();
     assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
@@ -202,7 +204,8 @@ fn demo_graph_as_processes_records_every_frame_too() {
 fn nodes_in_one_process_hear_each_other() {
     // The avatar hears the generator it shares a process with (each node has a participant of
     // its own), and the recorder hears them both.
-    let out_bag = scratch_dir("avatar").join("avatar_bag");
+    let scratch = scratch_dir("avatar");
+    let out_bag = scratch.join("avatar_bag");
     let run = a2v(57)
         .args(["--threads", "1", "launch"])
         .arg(repo("launch_configs/avatar.launch.yaml"))
@@ -236,7 +239,8 @@ fn nodes_in_one_process_hear_each_other() {
 #[test]
 fn sigint_closes_the_bag_cleanly() {
     let domain = 53;
-    let out_bag = scratch_dir("sigint").join("bag");
+    let scratch = scratch_dir("sigint");
+    let out_bag = scratch.join("bag");
     let child = a2v(domain)
         .args(["run", "recorder", "--ros-args", "-p"])
         .arg(format!("output:={}", out_bag.display()))

@@ -137,5 +137,4 @@ fn renders_the_avatars_meshes_from_four_cameras_stamped_alike_and_writes_videos(
     }
     let sheet = image::open(video.join("contact_sheet.png")).unwrap();
     assert_eq!(sheet.height(), 4 * 160, "four views, one row each");
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -50,10 +50,29 @@ pub fn a2v(domain_id: u16) -> Command {
     cmd
 }
 
-pub fn scratch_dir(tag: &str) -> PathBuf {
+/// A test's folder under the temporary directory, removed when the test passes (kept, for a
+/// look, when it fails).
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+pub fn scratch_dir(tag: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("a2v-test-{tag}-{}-{}", std::process::id(), now_nanos()));
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
 }
 
 pub fn now_nanos() -> u128 {

@@ -430,6 +430,7 @@ mod tests {
         assert_eq!(nodes[0].args.remaps, [("x".to_string(), "/y".to_string())]);
         assert_eq!((nodes[1].exec.as_str(), nodes[1].args.namespace.as_str()), ("player", "/walk"));
         assert!(nodes[1].shutdown_on_exit && !nodes[0].shutdown_on_exit);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -444,6 +445,7 @@ mod tests {
         let f = write(&dir, "exit.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    on_exit: restart\n");
         let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
         assert!(e.contains("on_exit \"restart\"") && e.contains("line 5"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -259,5 +259,6 @@ mod tests {
         assert_eq!(got, vec![("rate".into(), P::Double(10.0)), ("action".into(), P::String("walk".into())), ("model.path".into(), P::String("m.safetensors".into()))]);
         std::fs::write(&path, "gen:\n  rate: 1\n").unwrap();
         assert!(format!("{:#}", from_params_file(&path, "/gen").unwrap_err()).contains("no 'ros__parameters'"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

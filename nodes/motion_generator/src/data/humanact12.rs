@@ -90,5 +90,6 @@ mod tests {
         assert!((clips[1].frames[4][3] - Vector3::new(4.0, 0.3, 0.0)).norm() < 1e-6);
         npy::write_f32(&dir.join("P01G01R01F0001T0005A0301.npy"), &[2, 3], &[0.0; 6]).unwrap();
         assert!(load_dir(&dir).unwrap_err().to_string().contains("expected (T, 24, 3)"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

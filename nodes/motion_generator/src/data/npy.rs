@@ -105,6 +105,7 @@ mod tests {
         let back = read(&path).unwrap();
         assert_eq!(back.shape, [2, 4, 3]);
         assert_eq!(back.data, data.iter().map(|&v| v as f64).collect::<Vec<_>>());
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]
