@@ -103,7 +103,7 @@ fn gif_videos(surface: &Surface, poses: &[Pose], path: &std::path::Path) -> Resu
         .map(|pose| {
             let s = subject(pose);
             let cameras: Vec<_> = front.iter().map(|c| c.camera(&s)).collect();
-            video::to_image(&renderer.render(surface, pose, &cameras, &s)[0])
+            video::into_image(renderer.render(surface, pose, &cameras, &s).swap_remove(0))
         })
         .collect();
     let clock = Instant::now();

@@ -19,7 +19,7 @@ use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
 use crate::render::{Frame, Renderer};
 use crate::ros::{self, Compression};
 use crate::scene::{Lights, Stage, Surface};
-use crate::video::{ffmpeg_runs, to_image, ContactSheet, Video};
+use crate::video::{ffmpeg_runs, into_image, ContactSheet, Video};
 
 pub fn params() -> Vec<ParamSpec> {
     vec![
@@ -161,24 +161,25 @@ pub async fn run(mut node: Node) -> Result<()> {
                     let cameras: Vec<_> = views.iter().map(|v| v.spec.camera(&subject)).collect();
                     let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
                     let stamp = mesh.header.stamp.clone();
+                    if let Some(sheet) = sheet.as_mut() {
+                        sheet.add(&frames);
+                    }
                     let mut transforms = Vec::new();
-                    for ((view, camera), frame) in views.iter_mut().zip(&cameras).zip(&frames) {
+                    // Each frame's pixels are copied into its message and then moved to its video.
+                    for ((view, camera), frame) in views.iter_mut().zip(&cameras).zip(frames) {
                         let header = Header { stamp: stamp.clone(), frame_id: ros::optical_frame(&prefix, camera) };
-                        view.image.async_publish(ros::image(frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
+                        view.image.async_publish(ros::image(&frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
                         view.info.async_publish(ros::camera_info(camera, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish camera_info: {e:?}"))?;
                         if let (Some(out), Some(format)) = (&view.compressed, compression) {
-                            let message = tokio::task::block_in_place(|| ros::compressed(frame, header.clone(), format))?;
+                            let message = tokio::task::block_in_place(|| ros::compressed(&frame, header.clone(), format))?;
                             out.async_publish(message).await.map_err(|e| anyhow::anyhow!("cannot publish a compressed image: {e:?}"))?;
                         }
                         if let Some(video) = &mut view.video {
-                            video.push(to_image(frame))?;
+                            video.push(into_image(frame))?;
                         }
                         transforms.push(ros::camera_transform(camera, Header { stamp: stamp.clone(), frame_id: mesh.header.frame_id.clone() }, header.frame_id));
                     }
                     tf_out.async_publish(TFMessage { transforms }).await.map_err(|e| anyhow::anyhow!("cannot publish /tf: {e:?}"))?;
-                    if let Some(sheet) = sheet.as_mut() {
-                        sheet.add(&frames);
-                    }
                     rendered += 1;
                 }
                 Some(Err(e)) => node.warn(format!("dropped an unreadable mesh: {e:?}")),

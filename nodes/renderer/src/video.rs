@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 
 use anyhow::{bail, Context as _, Result};
-use image::{imageops, RgbImage};
+use image::{imageops, ImageBuffer, Rgb, RgbImage};
 
 use crate::render::Frame;
 
@@ -17,8 +17,14 @@ pub mod lzw;
 
 pub use gif::Gif;
 
-pub fn to_image(frame: &Frame) -> RgbImage {
-    RgbImage::from_raw(frame.width as u32, frame.height as u32, frame.rgb.clone()).expect("a frame holds width × height pixels")
+/// The frame's pixels as an image, moved (no copy).
+pub fn into_image(frame: Frame) -> RgbImage {
+    RgbImage::from_raw(frame.width as u32, frame.height as u32, frame.rgb).expect("a frame holds width × height pixels")
+}
+
+/// The frame's pixels as an image, borrowed.
+pub fn as_image(frame: &Frame) -> ImageBuffer<Rgb<u8>, &[u8]> {
+    ImageBuffer::from_raw(frame.width as u32, frame.height as u32, frame.rgb.as_slice()).expect("a frame holds width × height pixels")
 }
 
 /// A view's video, written while frames come.
@@ -135,7 +141,7 @@ impl ContactSheet {
             self.rows.resize_with(views.len(), Vec::new);
             for (row, v) in self.rows.iter_mut().zip(views) {
                 let width = (self.cell as f64 * v.width as f64 / v.height as f64).round().max(1.0) as u32;
-                row.push(imageops::resize(&to_image(v), width, self.cell, imageops::FilterType::Triangle));
+                row.push(imageops::resize(&as_image(v), width, self.cell, imageops::FilterType::Triangle));
             }
         }
         self.seen += 1;
