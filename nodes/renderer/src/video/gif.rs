@@ -1,6 +1,7 @@
 //! Animated GIFs of rendered views, encoded on a thread of their own. A frame after the first
-//! holds only the rectangle that changed, with the pixels that stayed transparent, so the sky
-//! above a walking body costs nothing; palettes are kept while the colours stay close.
+//! holds only the rectangle that changed, with the pixels that stayed transparent, so what stays
+//! (the sky above the body, a still background) is not encoded again; palettes are kept while
+//! the colours stay close.
 
 use std::borrow::Cow;
 use std::fs::File;
