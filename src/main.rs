@@ -229,9 +229,7 @@ async fn run(cli: Cli) -> Result<()> {
                 vars.insert(k.to_owned(), v.to_owned());
             }
             let nodes = launch::load(&file, &vars)?;
-            for n in &nodes {
-                launch::find_kind(&kinds, &n.exec).with_context(|| format!("in {}", file.display()))?;
-            }
+            launch::check_params(&kinds, &nodes).with_context(|| format!("in {}", file.display()))?;
             if processes {
                 let exe = std::env::current_exe()?;
                 launch::run_as_processes(&exe, &kinds, nodes, shutdown).await

@@ -248,6 +248,16 @@ fn line_of(text: &str, needle: &str) -> usize {
     text.lines().position(|l| l.contains(needle)).map(|i| i + 1).unwrap_or(0)
 }
 
+/// Resolves every launched node's parameters, so that a bad one stops the launch before any
+/// node starts (rather than leaving the others waiting for a node that never came up).
+pub fn check_params(kinds: &[NodeKind], nodes: &[LaunchNode]) -> Result<()> {
+    for launched in nodes {
+        let kind = find_kind(kinds, &launched.exec)?;
+        crate::node::resolve_params(kind.exec, &(kind.params)(), &launched.args)?;
+    }
+    Ok(())
+}
+
 /// Runs launched nodes in this process, restarting those marked respawn, until all have ended
 /// or shutdown is requested. Each node gets a DDS participant of its own: RustDDS does not
 /// deliver from a writer to a reader of the same participant, so nodes sharing one would not
@@ -445,6 +455,21 @@ mod tests {
         let f = write(&dir, "exit.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    on_exit: restart\n");
         let e = format!("{:#}", load(&f, &BTreeMap::new()).unwrap_err());
         assert!(e.contains("on_exit \"restart\"") && e.contains("line 5"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_bad_parameter_stops_the_launch_before_any_node_starts() {
+        fn recorder_params() -> Vec<ParamSpec> {
+            vec![ParamSpec::new("output", "bag", "bag folder")]
+        }
+        let kinds = [NodeKind { exec: "recorder", description: "", params: recorder_params, run: |_| Box::pin(async { panic!("checking starts no node") }) }];
+        let dir = tmp("params");
+        let good = write(&dir, "good.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    param:\n    - {name: output, value: b}\n");
+        check_params(&kinds, &load(&good, &BTreeMap::new()).unwrap()).unwrap();
+        let bad = write(&dir, "bad.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    name: rec\n    param:\n    - {name: outptu, value: b}\n");
+        let e = format!("{:#}", check_params(&kinds, &load(&bad, &BTreeMap::new()).unwrap()).unwrap_err());
+        assert!(e.contains("/rec") && e.contains("outptu") && e.contains("output"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

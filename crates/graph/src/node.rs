@@ -22,6 +22,20 @@ pub fn set_log_level(level: LogLevel) {
     LOG_LEVEL.store(level as u8, Ordering::Relaxed);
 }
 
+/// A node's fully qualified name and its parameters as [`Node::new`] resolves them (defaults,
+/// then params files, then single parameters), checked against `specs`.
+pub fn resolve_params(default_name: &str, specs: &[ParamSpec], args: &NodeArgs) -> Result<(String, Params)> {
+    let base_name = args.name.as_deref().unwrap_or(default_name);
+    let fqn = resolve_name(base_name, &absolute_namespace(&args.namespace), base_name);
+    let mut overrides = Vec::new();
+    for file in &args.params_files {
+        overrides.extend(from_params_file(file, &fqn)?);
+    }
+    overrides.extend(args.params.iter().cloned());
+    let params = Params::resolve(&fqn, specs, &overrides)?;
+    Ok((fqn, params))
+}
+
 pub struct Node {
     inner: ros2_client::Node,
     context: Context,
@@ -39,13 +53,7 @@ impl Node {
     pub fn new(context: &Context, default_name: &str, specs: &[ParamSpec], args: &NodeArgs, shutdown: Shutdown) -> Result<Self> {
         let base_name = args.name.clone().unwrap_or_else(|| default_name.to_owned());
         let namespace = absolute_namespace(&args.namespace);
-        let fqn = resolve_name(&base_name, &namespace, &base_name);
-        let mut overrides = Vec::new();
-        for file in &args.params_files {
-            overrides.extend(from_params_file(file, &fqn)?);
-        }
-        overrides.extend(args.params.iter().cloned());
-        let params = Params::resolve(&fqn, specs, &overrides)?;
+        let (fqn, params) = resolve_params(default_name, specs, args)?;
         if let Some(level) = args.log_level {
             set_log_level(level);
         }
