@@ -47,7 +47,8 @@ impl Default for Lzw {
     }
 }
 
-/// The code the table gives its next string, and the width codes go out in.
+/// The code the table gave its newest string (END while it holds none), and the width codes go
+/// out in.
 struct Codes {
     next: u32,
     width: u32,
