@@ -103,13 +103,9 @@ async fn publish_ours(domain: u16, spec: StreamSpec) -> Result<()> {
     let context = context(domain)?;
     let mut node = Node::new(&context, "bench_pub", &[], &NodeArgs::default(), Shutdown::new())?;
     let pubs = (0..spec.streams).map(|k| node.publisher::<Image>(&format!("/bench/image_{k}"), qos::reliable())).collect::<Result<Vec<_>>>()?;
-    tokio::time::timeout(Duration::from_secs(20), async {
-        for p in &pubs {
-            p.wait_for_subscription(node.ros()).await;
-        }
-    })
-    .await
-    .context("no subscriber matched the benchmark publisher")?;
+    for p in &pubs {
+        anyhow::ensure!(node.wait_for_subscribers(p, 1, Duration::from_secs(20)).await, "no subscriber matched the benchmark publisher");
+    }
     tokio::time::sleep(Duration::from_millis(500)).await;
     let template = image(spec.size);
     let start = tokio::time::Instant::now();

@@ -138,13 +138,9 @@ pub async fn publish_frames(domain_id: u16, period: Duration, count: u32, image_
     let js = node.publisher::<JointState>("/joint_states", qos::reliable()).unwrap();
     let tf_pub = node.publisher::<TFMessage>("tf", qos::reliable()).unwrap();
     let img = node.publisher::<Image>("/camera/front/image_raw", qos::reliable()).unwrap();
-    tokio::time::timeout(Duration::from_secs(20), async {
-        js.wait_for_subscription(node.ros()).await;
-        tf_pub.wait_for_subscription(node.ros()).await;
-        img.wait_for_subscription(node.ros()).await;
-    })
-    .await
-    .expect("a subscriber matches all three topics");
+    let limit = Duration::from_secs(20);
+    let matched = node.wait_for_subscribers(&js, 1, limit).await && node.wait_for_subscribers(&tf_pub, 1, limit).await && node.wait_for_subscribers(&img, 1, limit).await;
+    assert!(matched, "a subscriber matches all three topics");
     tokio::time::sleep(Duration::from_millis(300)).await;
     for i in 0..count {
         js.async_publish(joint_state(i)).await.unwrap();

@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod discovery;
+pub mod in_process;
 pub mod launch;
 pub mod node;
 pub mod params;
@@ -13,9 +14,10 @@ pub mod shutdown;
 pub use args::{LogLevel, NodeArgs};
 pub use discovery::{Discovery, DiscoveryRange};
 pub use launch::NodeKind;
+pub use in_process::Publisher;
 pub use node::Node;
 pub use params::{ParamSpec, ParameterValue, Params};
-pub use ros2_client::{Context, Publisher, QosProfile, Subscription};
+pub use ros2_client::{Context, QosProfile, Subscription};
 pub use shutdown::Shutdown;
 
 /// A ROS 2 context whose participant follows the ROS_* discovery environment variables.

@@ -7,11 +7,12 @@ use a2v_msgs::builtin_interfaces::Time;
 use a2v_msgs::Message;
 use anyhow::{Context as _, Result};
 use ros2_client::{
-    log::LogLevel as RosLevel, rosout::RosoutRaw, Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher,
-    QosProfile, Subscription,
+    log::LogLevel as RosLevel, rosout::RosoutRaw, Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
+    Subscription,
 };
 
 use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
+use crate::in_process::Publisher;
 use crate::params::{from_params_file, ParamSpec, Params};
 use crate::shutdown::Shutdown;
 
@@ -111,7 +112,8 @@ impl Node {
 
     pub fn publisher<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>> {
         let topic = self.topic(name, M::TYPE_NAME, &qos)?;
-        self.inner.create_publisher(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))
+        let dds = self.inner.create_publisher(&topic, Some(qos.clone())).map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))?;
+        Ok(Publisher::new(dds, &qos))
     }
 
     pub fn subscription<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>> {
@@ -119,11 +121,11 @@ impl Node {
         self.inner.create_subscription(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))
     }
 
-    /// Waits until `publisher` has `count` matched subscriptions, or `limit` passes (false):
-    /// a volatile reader only gets what is sent after it matched.
+    /// Waits until `publisher` has `count` subscribers (DDS readers and this process's taps), or
+    /// `limit` passes (false): a volatile reader only gets what is sent after it matched.
     pub async fn wait_for_subscribers<M: Message>(&self, publisher: &Publisher<M>, count: usize, limit: std::time::Duration) -> bool {
         let deadline = tokio::time::Instant::now() + limit;
-        while publisher.get_subscription_count(&self.inner) < count {
+        while publisher.subscription_count(&self.inner) < count {
             if tokio::time::Instant::now() >= deadline {
                 return false;
             }

@@ -4,9 +4,11 @@
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
+use std::sync::mpsc::SyncSender;
+use std::sync::Arc;
 use std::time::Duration;
 
-use a2v_graph::Shutdown;
+use a2v_graph::{in_process, Shutdown};
 use anyhow::{Context as _, Result};
 use futures::StreamExt;
 use ros2_client::{
@@ -33,7 +35,7 @@ pub struct RecordOptions {
 
 enum ToWriter {
     Topic { name: String, type_name: String, qos: QosYaml },
-    Message { topic: String, log_time: u64, publish_time: u64, data: Vec<u8> },
+    Message { topic: String, log_time: u64, publish_time: u64, data: Arc<Vec<u8>> },
 }
 
 /// Records until `shutdown` (or `max_messages`), then closes the bag and returns its metadata.
@@ -62,11 +64,15 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
 
     let participant = context.domain_participant();
     let subscriber = participant.create_subscriber(&QosPolicies::builder().build())?;
-    let mut subscribed = BTreeSet::new();
-    let mut tasks = Vec::new();
+    let mut recorded = BTreeSet::new();
+    let mut over_dds = BTreeSet::new();
+    let mut tapped = BTreeSet::new();
+    let (mut dds_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
+    // The taps' forwarders end with the recording, whichever way it ends.
+    let taps_end = Shutdown::new();
     let wanted: BTreeSet<String> = options.topics.iter().map(|t| a2v_graph::args::resolve_name(t, "/", "recorder")).collect();
     let mut poll = tokio::time::interval(Duration::from_millis(50));
-    loop {
+    'discovery: loop {
         tokio::select! {
             _ = shutdown.requested() => break,
             _ = poll.tick() => {}
@@ -76,33 +82,47 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
             let Some(topic) = data.topic_name.strip_prefix("rt").filter(|t| t.starts_with('/')) else { continue };
             let Some(type_name) = a2v_msgs::ros_type_name(&data.type_name) else { continue };
             let included = if options.topics.is_empty() { options.all } else { wanted.contains(topic) };
-            if !included || subscribed.contains(topic) {
+            let guid = writer.writer_proxy.remote_writer_guid;
+            // A writer of this process is tapped; any other is heard over DDS.
+            let local = in_process::is_local(guid);
+            if !included || (local && tapped.contains(&guid)) || (!local && over_dds.contains(topic)) {
                 continue;
             }
-            let offered = offered_profile(&writer.publication_topic_data.qos());
+            let offered = offered_profile(&data.qos());
+            if recorded.insert(topic.to_owned()) {
+                if a2v_msgs::definition::full_definition(&type_name).is_none() {
+                    log(format!("no message definition for {type_name}: {topic} is recorded with an empty schema"));
+                }
+                log(format!("recording {topic} ({type_name}, {})", describe(&offered)));
+                if tx.send(ToWriter::Topic { name: topic.to_owned(), type_name, qos: QosYaml::from(&offered) }).is_err() {
+                    break 'discovery;
+                }
+            }
+            let (tx, name) = (tx.clone(), topic.to_owned());
+            if local {
+                tapped.insert(guid);
+                let Some(tap) = in_process::tap(guid) else { continue };
+                tap_tasks.push(tokio::spawn(forward_tap(tap, name, tx, taps_end.clone())));
+                continue;
+            }
+            over_dds.insert(topic.to_owned());
             let dds_topic = participant.create_topic(data.topic_name.clone(), data.type_name.clone(), &QosPolicies::from(&offered), TopicKind::NoKey)?;
             let mut reader_qos = offered.clone();
             reader_qos.history = History::KeepLast { depth: 1000 };
             let reader = subscriber
                 .create_simple_datareader_no_key::<RawCdr, RawAdapter>(&dds_topic, Some(QosPolicies::from(&reader_qos)))
                 .with_context(|| format!("cannot subscribe to {topic}"))?;
-            if a2v_msgs::definition::full_definition(&type_name).is_none() {
-                log(format!("no message definition for {type_name}: {topic} is recorded with an empty schema"));
-            }
-            log(format!("subscribed to {topic} ({type_name}, {})", describe(&offered)));
-            subscribed.insert(topic.to_owned());
-            if tx.send(ToWriter::Topic { name: topic.to_owned(), type_name, qos: QosYaml::from(&offered) }).is_err() {
-                break;
-            }
-            let tx = tx.clone();
-            let topic = topic.to_owned();
-            tasks.push(tokio::spawn(async move {
+            dds_tasks.push(tokio::spawn(async move {
                 let mut stream = std::pin::pin!(reader.as_async_stream());
                 while let Some(sample) = stream.next().await {
                     let Ok(change) = sample else { continue };
+                    // What this process's writers send is taken from their taps.
+                    if in_process::is_local(change.writer_guid()) {
+                        continue;
+                    }
                     let log_time = now_nanos();
                     let publish_time = change.source_timestamp().map(timestamp_nanos).unwrap_or(log_time);
-                    let message = ToWriter::Message { topic: topic.clone(), log_time, publish_time, data: change.into_value().0 };
+                    let message = ToWriter::Message { topic: name.clone(), log_time, publish_time, data: Arc::new(change.into_value().0) };
                     if tx.send(message).is_err() {
                         break;
                     }
@@ -110,14 +130,37 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
             }));
         }
     }
-    for task in &tasks {
+    for task in &dds_tasks {
         task.abort();
     }
+    taps_end.trigger();
+    for task in tap_tasks {
+        if let Ok((topic, dropped @ 1..)) = task.await {
+            log(format!("{dropped} messages of {topic} were dropped in this process: the bag writer fell behind"));
+        }
+    }
     drop(tx);
-    for task in tasks {
+    for task in dds_tasks {
         let _ = task.await;
     }
     writer.join().map_err(|_| anyhow::anyhow!("the bag writer thread panicked"))?
+}
+
+/// Sends a tapped writer's samples to the bag writer until `end`, then those already published;
+/// returns the topic and how many samples the tap dropped.
+async fn forward_tap(mut tap: in_process::Tap, topic: String, tx: SyncSender<ToWriter>, end: Shutdown) -> (String, u64) {
+    loop {
+        let sample = tokio::select! {
+            sample = tap.recv() => sample,
+            _ = end.requested() => tap.try_recv(),
+        };
+        let Some(sample) = sample else { break };
+        let message = ToWriter::Message { topic: topic.clone(), log_time: now_nanos(), publish_time: sample.publish_time, data: sample.cdr };
+        if tx.send(message).is_err() {
+            break;
+        }
+    }
+    (topic, tap.dropped())
 }
 
 /// The profile to subscribe with: what the publisher offers, reliable and latched included.
