@@ -16,7 +16,7 @@ use a2v_graph::{qos, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
 use a2v_msgs::builtin_interfaces::Time;
 use a2v_msgs::sensor_msgs::Image;
 use a2v_msgs::std_msgs::Header;
-use a2v_msgs::{from_cdr, to_cdr};
+use a2v_msgs::{from_cdr, to_cdr, Message as _};
 use a2v_recorder::{BagOptions, BagWriter, ChunkCompression};
 use anyhow::{bail, Context as _, Result};
 use futures::StreamExt;
@@ -129,7 +129,13 @@ async fn publish_ours(domain: u16, spec: StreamSpec) -> Result<()> {
 async fn receive_ours(domain: u16, spec: StreamSpec, limit: Duration) -> Result<(usize, f64, Vec<u64>)> {
     let context = context(domain)?;
     let mut node = Node::new(&context, "bench_sub", &[], &NodeArgs::default(), Shutdown::new())?;
-    let subs = (0..spec.streams).map(|k| node.subscription::<Image>(&format!("/bench/image_{k}"), qos::reliable())).collect::<Result<Vec<_>>>()?;
+    // Plain DDS readers, not the node's subscriptions: those would take the publisher's samples
+    // in process, and this measures DDS.
+    let mut subs = Vec::new();
+    for k in 0..spec.streams {
+        let topic = node.topic(&format!("/bench/image_{k}"), Image::TYPE_NAME, &qos::reliable())?;
+        subs.push(node.ros().create_subscription::<Image>(&topic, Some(qos::reliable())).map_err(|e| anyhow::anyhow!("cannot subscribe: {e:?}"))?);
+    }
     let total = spec.streams * spec.count();
     let mut streams = futures::stream::select_all(subs.iter().map(|s| Box::pin(s.async_stream())));
     let mut latency = Vec::with_capacity(total);

@@ -62,7 +62,7 @@ async fn we_receive_what_a_cyclone_publisher_sends() {
     let got_js: Vec<JointState> = tokio::time::timeout(Duration::from_secs(30), js_sub.async_stream().take(5).map(|r| r.unwrap().0).collect())
         .await
         .expect("five joint states from Cyclone");
-    let got_img = tokio::time::timeout(Duration::from_secs(30), img_sub.async_take()).await.expect("an image from Cyclone").unwrap().0;
+    let got_img = tokio::time::timeout(Duration::from_secs(30), std::pin::pin!(img_sub.async_stream()).next()).await.expect("an image from Cyclone").unwrap().unwrap().0;
     assert_eq!(got_js, (0..5).map(joint_state).collect::<Vec<_>>());
     assert!(got_img == image(3, 512), "the 512×512 image from Cyclone differs");
     assert!(publisher.wait().unwrap().success());

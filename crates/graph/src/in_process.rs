@@ -1,162 +1,300 @@
-//! Delivery inside one process, beside DDS. Every publisher a node makes also offers its
-//! messages, as the CDR payload DDS would carry, to readers in the same process that tap it
-//! (the recorder of a launched graph). A tapped sample skips the loopback round trip, RTPS
-//! fragmentation and reassembly: in the demo graph that was about a quarter of all CPU time.
+//! Delivery inside one process, beside DDS (what rclcpp calls intra-process communication).
+//! Nodes launched in one process each have a DDS participant of their own, so a message between
+//! them crossed loopback UDP: RTPS fragments, the kernel, reassembly and copies. Here a node's
+//! publisher hands each message, as the CDR payload DDS would carry, straight to this process's
+//! subscriptions on its topic and to taps (the recorder's), and writes it to DDS only when a
+//! reader outside this process is on the topic, or when the topic is latched (DDS then keeps its
+//! history for late joiners).
 //!
-//! A tap is per writer, named by its GUID, so a reader can tell the writers it may tap (this
-//! process's) from those it must hear over DDS (and drop from a DDS reader the samples of the
-//! writers it taps). A tapped writer of a latched topic hands a new tap its history first, as
-//! DDS does for a late-joining transient-local reader.
+//! Subscriptions keep their DDS readers, so ROS tools see them and writers in other processes
+//! reach them; what they hear over DDS from this process's writers they drop, having had it
+//! here. A tap is per writer, named by its GUID, so that a recorder can tell the writers it may
+//! tap from those it must hear over DDS. A latched writer hands a new subscription or tap its
+//! history first, as DDS does a late-joining transient-local reader.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Weak};
 
 use a2v_msgs::Message;
+use futures::{Stream, StreamExt};
 use ros2_client::qos::{Durability, History};
-use ros2_client::{Node, QosProfile, WriteError};
-use rustdds::GUID;
-use tokio::sync::mpsc;
+use ros2_client::{Gid, MessageInfo, QosProfile, ROSTime, ReadError, ReadResult, WriteError};
+use rustdds::{DomainParticipant, GUID};
+use tokio::sync::Notify;
 
-/// One message as published: its CDR payload (encapsulation header included) and when.
+/// One message as published: its CDR payload (encapsulation header included), who sent it, when.
 #[derive(Clone, Debug)]
 pub struct Sample {
+    pub writer: GUID,
+    pub sequence: i64,
     /// Nanoseconds since the epoch, as DDS's source timestamp.
     pub publish_time: u64,
     pub cdr: Arc<Vec<u8>>,
 }
 
-/// Samples a tap holds before it drops the newest: as deep as the recorder's DDS readers.
-const TAP_DEPTH: usize = 1000;
+/// The most samples a subscription or tap holds (a tap always as many): as deep as the
+/// recorder's DDS readers.
+const DEPTH: usize = 1000;
 
-/// The writers of this process, for taps.
-static WRITERS: Mutex<Vec<Weak<Writer>>> = Mutex::new(Vec::new());
+/// Where writers leave samples for one subscription or tap: the newest `depth`, as a DDS
+/// reader's keep-last history holds them.
+struct Inbox {
+    depth: usize,
+    queue: Mutex<VecDeque<Sample>>,
+    ready: Notify,
+    dropped: AtomicU64,
+}
+
+impl Inbox {
+    fn new(depth: usize) -> Arc<Inbox> {
+        Arc::new(Inbox { depth: depth.clamp(1, DEPTH), queue: Mutex::default(), ready: Notify::new(), dropped: AtomicU64::new(0) })
+    }
+
+    fn push(&self, sample: Sample) {
+        let mut queue = self.queue.lock().expect("in-process inbox");
+        if queue.len() == self.depth {
+            queue.pop_front();
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        queue.push_back(sample);
+        drop(queue);
+        self.ready.notify_one();
+    }
+
+    fn try_pop(&self) -> Option<Sample> {
+        self.queue.lock().expect("in-process inbox").pop_front()
+    }
+
+    async fn pop(&self) -> Sample {
+        loop {
+            if let Some(sample) = self.try_pop() {
+                return sample;
+            }
+            // notify_one leaves a permit when nobody waits, so a push between the two is not missed.
+            self.ready.notified().await;
+        }
+    }
+}
+
+/// This process's writers and subscriptions.
+static REGISTRY: Mutex<Registry> = Mutex::new(Registry { writers: Vec::new(), readers: Vec::new() });
+
+struct Registry {
+    writers: Vec<Weak<Writer>>,
+    readers: Vec<Weak<Reader>>,
+}
+
+impl Registry {
+    fn lock() -> std::sync::MutexGuard<'static, Registry> {
+        let mut registry = REGISTRY.lock().expect("in-process registry");
+        registry.writers.retain(|w| w.strong_count() > 0);
+        registry.readers.retain(|r| r.strong_count() > 0);
+        registry
+    }
+
+    fn writers(&self) -> impl Iterator<Item = Arc<Writer>> + '_ {
+        self.writers.iter().filter_map(Weak::upgrade)
+    }
+
+    fn readers(&self) -> impl Iterator<Item = Arc<Reader>> + '_ {
+        self.readers.iter().filter_map(Weak::upgrade)
+    }
+}
 
 struct Writer {
     guid: GUID,
-    /// How many samples a latched writer keeps for new taps (0: volatile).
+    gid: Gid,
+    /// The DDS topic name, `rt/...`.
+    topic: String,
+    /// How many samples a latched writer keeps for late joiners (0: volatile).
     latched_depth: usize,
+    participant: DomainParticipant,
     state: Mutex<State>,
 }
 
 #[derive(Default)]
 struct State {
-    taps: Vec<mpsc::Sender<Sample>>,
+    inboxes: Vec<Weak<Inbox>>,
     history: VecDeque<Sample>,
-    dropped: u64,
 }
 
-/// A tapped writer's samples, in the order published.
-pub struct Tap {
-    receiver: mpsc::Receiver<Sample>,
-    writer: Arc<Writer>,
+impl Writer {
+    fn state(&self) -> std::sync::MutexGuard<'_, State> {
+        let mut state = self.state.lock().expect("in-process writer");
+        state.inboxes.retain(|i| i.strong_count() > 0);
+        state
+    }
+
+    /// From now on `inbox` gets what this writer publishes, after its history if asked.
+    fn attach(&self, inbox: &Arc<Inbox>, with_history: bool) {
+        let mut state = self.state();
+        if with_history {
+            state.history.iter().for_each(|s| inbox.push(s.clone()));
+        }
+        state.inboxes.push(Arc::downgrade(inbox));
+    }
 }
 
-impl Tap {
-    /// The next sample; None once the writer is gone.
-    pub async fn recv(&mut self) -> Option<Sample> {
-        self.receiver.recv().await
-    }
-
-    /// The next sample if one is waiting.
-    pub fn try_recv(&mut self) -> Option<Sample> {
-        self.receiver.try_recv().ok()
-    }
-
-    /// Samples dropped so far because a tap was full.
-    pub fn dropped(&self) -> u64 {
-        self.writer.state.lock().expect("tap state").dropped
-    }
+/// A subscription of this process, for writers to find.
+struct Reader {
+    /// Its DDS reader's, so that writers do not count it among the readers DDS must serve.
+    guid: GUID,
+    topic: String,
+    with_history: bool,
+    inbox: Arc<Inbox>,
 }
 
 /// Whether `guid` names a live writer of this process.
 pub fn is_local(guid: GUID) -> bool {
-    find(guid).is_some()
+    Registry::lock().writers().any(|w| w.guid == guid)
+}
+
+fn is_local_gid(gid: Gid) -> bool {
+    Registry::lock().writers().any(|w| w.gid == gid)
+}
+
+/// A tapped writer's samples, in the order published.
+pub struct Tap {
+    inbox: Arc<Inbox>,
+}
+
+impl Tap {
+    /// The next sample, when there is one.
+    pub async fn recv(&self) -> Sample {
+        self.inbox.pop().await
+    }
+
+    /// The next sample if one is waiting.
+    pub fn try_recv(&self) -> Option<Sample> {
+        self.inbox.try_pop()
+    }
+
+    /// The oldest samples dropped so far because the tap was full.
+    pub fn dropped(&self) -> u64 {
+        self.inbox.dropped.load(Ordering::Relaxed)
+    }
 }
 
 /// Taps the writer `guid` of this process: every sample it publishes from now on, after the
-/// history of a latched writer. None if no writer of this process has that GUID.
+/// history of a latched writer, the newest 1,000 kept. None if no writer of this process has
+/// that GUID.
 pub fn tap(guid: GUID) -> Option<Tap> {
-    let writer = find(guid)?;
-    let (sender, receiver) = mpsc::channel(TAP_DEPTH);
-    {
-        let mut state = writer.state.lock().expect("tap state");
-        for sample in &state.history {
-            // A new channel holds the whole history: it is never deeper than TAP_DEPTH.
-            let _ = sender.try_send(sample.clone());
-        }
-        state.taps.push(sender);
-    }
-    Some(Tap { receiver, writer })
+    let writer = Registry::lock().writers().find(|w| w.guid == guid)?;
+    let inbox = Inbox::new(DEPTH);
+    writer.attach(&inbox, true);
+    Some(Tap { inbox })
 }
 
-fn find(guid: GUID) -> Option<Arc<Writer>> {
-    let mut writers = WRITERS.lock().expect("in-process writers");
-    writers.retain(|w| w.strong_count() > 0);
-    writers.iter().filter_map(Weak::upgrade).find(|w| w.guid == guid)
-}
-
-/// A node's publisher: DDS for the world, and this process's taps.
+/// A node's publisher: this process's subscriptions and taps, and DDS for the world.
 pub struct Publisher<M: Message> {
     dds: ros2_client::Publisher<M>,
     writer: Arc<Writer>,
+    sequence: AtomicI64,
 }
 
 impl<M: Message> Publisher<M> {
-    pub(crate) fn new(dds: ros2_client::Publisher<M>, qos: &QosProfile) -> Self {
+    pub(crate) fn new(dds: ros2_client::Publisher<M>, qos: &QosProfile, topic: &str, participant: DomainParticipant) -> Self {
         let latched_depth = match (qos.durability, qos.history) {
-            (Durability::TransientLocal, History::KeepLast { depth }) => depth.clamp(1, TAP_DEPTH),
-            (Durability::TransientLocal, History::KeepAll) => TAP_DEPTH,
+            (Durability::TransientLocal, History::KeepLast { depth }) => depth.clamp(1, DEPTH),
+            (Durability::TransientLocal, History::KeepAll) => DEPTH,
             _ => 0,
         };
-        let writer = Arc::new(Writer { guid: dds.guid(), latched_depth, state: Mutex::default() });
-        WRITERS.lock().expect("in-process writers").push(Arc::downgrade(&writer));
-        Publisher { dds, writer }
+        let guid = dds.guid();
+        let writer = Arc::new(Writer { guid, gid: Gid::from(guid), topic: topic.to_owned(), latched_depth, participant, state: Mutex::default() });
+        let mut registry = Registry::lock();
+        for reader in registry.readers().filter(|r| r.topic == writer.topic) {
+            writer.attach(&reader.inbox, reader.with_history);
+        }
+        registry.writers.push(Arc::downgrade(&writer));
+        Publisher { dds, writer, sequence: AtomicI64::new(0) }
     }
 
     pub fn guid(&self) -> GUID {
-        self.dds.guid()
+        self.writer.guid
     }
 
-    /// Matched DDS readers and this process's taps.
-    pub fn subscription_count(&self, node: &Node) -> usize {
-        let mut state = self.writer.state.lock().expect("tap state");
-        state.taps.retain(|t| !t.is_closed());
-        self.dds.get_subscription_count(node) + state.taps.len()
+    /// This process's subscriptions and taps, and the DDS readers of other processes.
+    pub fn subscription_count(&self) -> usize {
+        self.writer.state().inboxes.len() + self.remote_readers()
     }
 
-    /// Publishes `message` on DDS and to every tap.
+    /// Readers on the topic that DDS must serve: those not of this process.
+    fn remote_readers(&self) -> usize {
+        let readers = self.writer.participant.discovered_readers();
+        let on_topic: Vec<GUID> = readers.iter().filter(|r| *r.subscription_topic_data.topic_name() == self.writer.topic).map(|r| r.reader_proxy.remote_reader_guid).collect();
+        if on_topic.is_empty() {
+            return 0;
+        }
+        let registry = Registry::lock();
+        on_topic.iter().filter(|&&guid| !registry.readers().any(|r| r.guid == guid)).count()
+    }
+
+    /// Publishes `message` to this process's subscriptions and taps, and to DDS where a reader
+    /// of another process is on the topic or the topic is latched.
     pub async fn async_publish(&self, message: M) -> Result<(), WriteError<M>> {
-        let sample = self.wants_samples().then(|| Sample { publish_time: now_nanos(), cdr: Arc::new(a2v_msgs::to_cdr(&message)) });
-        self.dds.async_publish(message).await?;
-        if let Some(sample) = sample {
+        let latched = self.writer.latched_depth > 0;
+        if latched || !self.writer.state().inboxes.is_empty() {
+            let sequence = self.sequence.fetch_add(1, Ordering::Relaxed) + 1;
+            let sample = Sample { writer: self.writer.guid, sequence, publish_time: now_nanos(), cdr: Arc::new(a2v_msgs::to_cdr(&message)) };
             self.deliver(sample);
+        }
+        if latched || self.remote_readers() > 0 {
+            self.dds.async_publish(message).await?;
         }
         Ok(())
     }
 
-    fn wants_samples(&self) -> bool {
-        self.writer.latched_depth > 0 || !self.writer.state.lock().expect("tap state").taps.is_empty()
-    }
-
     fn deliver(&self, sample: Sample) {
-        let mut state = self.writer.state.lock().expect("tap state");
-        if self.writer.latched_depth > 0 {
-            if state.history.len() == self.writer.latched_depth {
+        let depth = self.writer.latched_depth;
+        let mut state = self.writer.state();
+        for inbox in state.inboxes.iter().filter_map(Weak::upgrade) {
+            inbox.push(sample.clone());
+        }
+        if depth > 0 {
+            if state.history.len() == depth {
                 state.history.pop_front();
             }
-            state.history.push_back(sample.clone());
+            state.history.push_back(sample);
         }
-        let mut dropped = 0;
-        state.taps.retain(|tap| match tap.try_send(sample.clone()) {
-            Ok(()) => true,
-            Err(mpsc::error::TrySendError::Full(_)) => {
-                dropped += 1;
-                true
-            }
-            Err(mpsc::error::TrySendError::Closed(_)) => false,
-        });
-        state.dropped += dropped;
     }
+}
+
+/// A node's subscription: this process's writers directly, the others' over DDS.
+pub struct Subscription<M: Message> {
+    dds: ros2_client::Subscription<M>,
+    reader: Arc<Reader>,
+}
+
+impl<M: Message> Subscription<M> {
+    pub(crate) fn new(dds: ros2_client::Subscription<M>, qos: &QosProfile, topic: &str) -> Self {
+        let depth = match qos.history {
+            History::KeepLast { depth } => depth,
+            History::KeepAll => DEPTH,
+        };
+        let with_history = qos.durability == Durability::TransientLocal;
+        let reader = Arc::new(Reader { guid: dds.guid(), topic: topic.to_owned(), with_history, inbox: Inbox::new(depth) });
+        let mut registry = Registry::lock();
+        for writer in registry.writers().filter(|w| w.topic == reader.topic) {
+            writer.attach(&reader.inbox, with_history);
+        }
+        registry.readers.push(Arc::downgrade(&reader));
+        Subscription { dds, reader }
+    }
+
+    /// Messages as they arrive, from this process and over DDS.
+    pub fn async_stream(&self) -> impl Stream<Item = ReadResult<(M, MessageInfo)>> + '_ {
+        let over_dds = self.dds.async_stream().filter(|r| std::future::ready(!matches!(r, Ok((_, info)) if is_local_gid(info.publisher_gid()))));
+        let inbox = &self.reader.inbox;
+        let in_process = futures::stream::unfold((), move |()| async move { Some((decode::<M>(inbox.pop().await), ())) });
+        futures::stream::select(over_dds, in_process)
+    }
+}
+
+fn decode<M: Message>(sample: Sample) -> ReadResult<(M, MessageInfo)> {
+    let message = a2v_msgs::from_cdr::<M>(&sample.cdr).map_err(|e| ReadError::Deserialization { reason: e.to_string() })?;
+    let time = |nanos: u64| Some(ROSTime::from_nanos(nanos as i64));
+    Ok((message, MessageInfo::new(time(now_nanos()), time(sample.publish_time), sample.sequence, Gid::from(sample.writer), None)))
 }
 
 fn now_nanos() -> u64 {
@@ -165,6 +303,8 @@ fn now_nanos() -> u64 {
 
 #[cfg(test)]
 mod tests {
+    use std::time::Duration;
+
     use super::*;
     use crate::{qos, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
     use a2v_msgs::std_msgs;
@@ -188,20 +328,20 @@ mod tests {
         let publisher = node.publisher::<std_msgs::String>("/in_process/volatile", qos::reliable()).unwrap();
         let guid = publisher.guid();
         assert!(is_local(guid));
-        assert_eq!(publisher.subscription_count(node.ros()), 0);
+        assert_eq!(publisher.subscription_count(), 0);
         publisher.async_publish(text("before the tap")).await.unwrap();
 
-        let mut tap = tap(guid).unwrap();
-        assert_eq!(publisher.subscription_count(node.ros()), 1);
-        for i in 0..TAP_DEPTH + 3 {
+        let tap = tap(guid).unwrap();
+        assert_eq!(publisher.subscription_count(), 1);
+        for i in 0..DEPTH + 3 {
             publisher.async_publish(text(i)).await.unwrap();
         }
-        assert_eq!(tap.dropped(), 3, "a full tap drops the newest");
+        assert_eq!(tap.dropped(), 3, "a full tap drops the oldest");
         let got: Vec<String> = std::iter::from_fn(|| tap.try_recv()).map(read).collect();
-        assert_eq!(got, (0..TAP_DEPTH).map(|i| i.to_string()).collect::<Vec<_>>());
+        assert_eq!(got, (3..DEPTH + 3).map(|i| i.to_string()).collect::<Vec<_>>());
 
         drop(tap);
-        assert_eq!(publisher.subscription_count(node.ros()), 0, "a dropped tap no longer counts");
+        assert_eq!(publisher.subscription_count(), 0, "a dropped tap no longer counts");
         drop(publisher);
         assert!(!is_local(guid) && super::tap(guid).is_none(), "a dropped writer is no longer this process's");
     }
@@ -209,14 +349,43 @@ mod tests {
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_latched_writer_hands_a_new_tap_its_history_first() {
         let mut node = node("latched_talker");
-        let depth_2 = qos::latched().history(ros2_client::qos::History::KeepLast { depth: 2 });
+        let depth_2 = qos::latched().history(History::KeepLast { depth: 2 });
         let publisher = node.publisher::<std_msgs::String>("/in_process/latched", depth_2).unwrap();
         for word in ["a", "b", "c"] {
             publisher.async_publish(text(word)).await.unwrap();
         }
-        let mut tap = tap(publisher.guid()).unwrap();
+        let tap = tap(publisher.guid()).unwrap();
         publisher.async_publish(text("d")).await.unwrap();
         let got: Vec<String> = std::iter::from_fn(|| tap.try_recv()).map(read).collect();
         assert_eq!(got, ["b", "c", "d"]);
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn subscriptions_here_get_each_message_once_and_dds_still_serves_the_others() {
+        let topic = "/in_process/shared";
+        let (mut early, mut talker, mut late, mut outside) = (node("early"), node("talker"), node("late"), node("outside"));
+        let before = early.subscription::<std_msgs::String>(topic, qos::reliable()).unwrap();
+        let publisher = talker.publisher::<std_msgs::String>(topic, qos::reliable()).unwrap();
+        let after = late.subscription::<std_msgs::String>(topic, qos::reliable()).unwrap();
+        assert_eq!(publisher.subscription_count(), 2, "both subscriptions of this process, not their DDS readers");
+        // A plain DDS reader stands for a process elsewhere; with it the writer writes to DDS
+        // too, so the subscriptions here hear every message twice and must drop one.
+        let dds_topic = outside.topic(topic, "std_msgs/msg/String", &qos::reliable()).unwrap();
+        let plain = outside.ros().create_subscription::<std_msgs::String>(&dds_topic, Some(qos::reliable())).unwrap();
+        assert!(talker.wait_for_subscribers(&publisher, 3, Duration::from_secs(10)).await, "the DDS reader is discovered");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        for i in 0..5 {
+            publisher.async_publish(text(i)).await.unwrap();
+        }
+        let expected: Vec<String> = (0..5).map(|i| i.to_string()).collect();
+        for subscription in [&before, &after] {
+            let mut stream = std::pin::pin!(subscription.async_stream());
+            let got: Vec<String> = tokio::time::timeout(Duration::from_secs(10), (&mut stream).take(5).map(|r| r.unwrap().0.data).collect()).await.unwrap();
+            assert_eq!(got, expected);
+            let extra = tokio::time::timeout(Duration::from_millis(500), stream.next()).await;
+            assert!(extra.is_err(), "a message came twice: {extra:?}");
+        }
+        let over_dds: Vec<String> = tokio::time::timeout(Duration::from_secs(10), std::pin::pin!(plain.async_stream()).take(5).map(|r| r.unwrap().0.data).collect()).await.unwrap();
+        assert_eq!(over_dds, expected);
     }
 }

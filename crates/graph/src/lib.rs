@@ -14,10 +14,10 @@ pub mod shutdown;
 pub use args::{LogLevel, NodeArgs};
 pub use discovery::{Discovery, DiscoveryRange};
 pub use launch::NodeKind;
-pub use in_process::Publisher;
+pub use in_process::{Publisher, Subscription};
 pub use node::Node;
 pub use params::{ParamSpec, ParameterValue, Params};
-pub use ros2_client::{Context, QosProfile, Subscription};
+pub use ros2_client::{Context, QosProfile};
 pub use shutdown::Shutdown;
 
 /// A ROS 2 context whose participant follows the ROS_* discovery environment variables.

@@ -8,11 +8,11 @@ use a2v_msgs::Message;
 use anyhow::{Context as _, Result};
 use ros2_client::{
     log::LogLevel as RosLevel, rosout::RosoutRaw, Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
-    Subscription,
 };
+use rustdds::TopicDescription as _;
 
 use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
-use crate::in_process::Publisher;
+use crate::in_process::{Publisher, Subscription};
 use crate::params::{from_params_file, ParamSpec, Params};
 use crate::shutdown::Shutdown;
 
@@ -113,19 +113,20 @@ impl Node {
     pub fn publisher<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>> {
         let topic = self.topic(name, M::TYPE_NAME, &qos)?;
         let dds = self.inner.create_publisher(&topic, Some(qos.clone())).map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))?;
-        Ok(Publisher::new(dds, &qos))
+        Ok(Publisher::new(dds, &qos, &topic.name(), self.context.domain_participant()))
     }
 
     pub fn subscription<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Subscription<M>> {
         let topic = self.topic(name, M::TYPE_NAME, &qos)?;
-        self.inner.create_subscription(&topic, Some(qos)).map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))
+        let dds = self.inner.create_subscription(&topic, Some(qos.clone())).map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))?;
+        Ok(Subscription::new(dds, &qos, &topic.name()))
     }
 
-    /// Waits until `publisher` has `count` subscribers (DDS readers and this process's taps), or
+    /// Waits until `publisher` has `count` subscribers (of this process, and DDS readers of others), or
     /// `limit` passes (false): a volatile reader only gets what is sent after it matched.
     pub async fn wait_for_subscribers<M: Message>(&self, publisher: &Publisher<M>, count: usize, limit: std::time::Duration) -> bool {
         let deadline = tokio::time::Instant::now() + limit;
-        while publisher.subscription_count(&self.inner) < count {
+        while publisher.subscription_count() < count {
             if tokio::time::Instant::now() >= deadline {
                 return false;
             }

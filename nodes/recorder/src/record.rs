@@ -148,13 +148,15 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
 
 /// Sends a tapped writer's samples to the bag writer until `end`, then those already published;
 /// returns the topic and how many samples the tap dropped.
-async fn forward_tap(mut tap: in_process::Tap, topic: String, tx: SyncSender<ToWriter>, end: Shutdown) -> (String, u64) {
+async fn forward_tap(tap: in_process::Tap, topic: String, tx: SyncSender<ToWriter>, end: Shutdown) -> (String, u64) {
     loop {
         let sample = tokio::select! {
             sample = tap.recv() => sample,
-            _ = end.requested() => tap.try_recv(),
+            _ = end.requested() => match tap.try_recv() {
+                Some(sample) => sample,
+                None => break,
+            },
         };
-        let Some(sample) = sample else { break };
         let message = ToWriter::Message { topic: topic.clone(), log_time: now_nanos(), publish_time: sample.publish_time, data: sample.cdr };
         if tx.send(message).is_err() {
             break;
