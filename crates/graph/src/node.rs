@@ -122,8 +122,9 @@ impl Node {
         Ok(Subscription::new(dds, &qos, &topic.name()))
     }
 
-    /// Waits until `publisher` has `count` subscribers (of this process, and DDS readers of others), or
-    /// `limit` passes (false): a volatile reader only gets what is sent after it matched.
+    /// Waits until `publisher` has `count` subscribers (this process's, and DDS readers of
+    /// others), or `limit` passes (false): a volatile reader only gets what is sent after it
+    /// matched.
     pub async fn wait_for_subscribers<M: Message>(&self, publisher: &Publisher<M>, count: usize, limit: std::time::Duration) -> bool {
         let deadline = tokio::time::Instant::now() + limit;
         while publisher.subscription_count() < count {

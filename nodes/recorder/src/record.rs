@@ -1,6 +1,7 @@
 //! `a2v bag record`: discovers topics over DDS, subscribes to each with a QoS that matches its
-//! publishers, and writes every sample to a bag from a dedicated writer thread (so disk latency
-//! never stalls DDS reception).
+//! publishers (or taps the writers of its own process, see `a2v_graph::in_process`), and writes
+//! every sample to a bag from a dedicated writer thread (so disk latency never stalls DDS
+//! reception).
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
