@@ -282,6 +282,12 @@ impl<M: Message> Subscription<M> {
         Subscription { dds, reader }
     }
 
+    /// Messages of this process's writers dropped so far, the oldest first, because more
+    /// arrived than the QoS depth keeps before they were read.
+    pub fn dropped(&self) -> u64 {
+        self.reader.inbox.dropped.load(Ordering::Relaxed)
+    }
+
     /// Messages as they arrive, from this process and over DDS.
     pub fn async_stream(&self) -> impl Stream<Item = ReadResult<(M, MessageInfo)>> + '_ {
         let over_dds = self.dds.async_stream().filter(|r| std::future::ready(!matches!(r, Ok((_, info)) if is_local_gid(info.publisher_gid()))));
@@ -387,5 +393,19 @@ mod tests {
         }
         let over_dds: Vec<String> = tokio::time::timeout(Duration::from_secs(10), std::pin::pin!(plain.async_stream()).take(5).map(|r| r.unwrap().0.data).collect()).await.unwrap();
         assert_eq!(over_dds, expected);
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_subscription_keeps_the_newest_of_its_depth_and_counts_the_rest() {
+        let topic = "/in_process/keep_last";
+        let (mut talker, mut listener) = (node("keep_last_talker"), node("keep_last_listener"));
+        let publisher = talker.publisher::<std_msgs::String>(topic, qos::reliable()).unwrap();
+        let subscription = listener.subscription::<std_msgs::String>(topic, qos::reliable().history(History::KeepLast { depth: 2 })).unwrap();
+        for i in 0..5 {
+            publisher.async_publish(text(i)).await.unwrap();
+        }
+        assert_eq!(subscription.dropped(), 3);
+        let got: Vec<String> = std::pin::pin!(subscription.async_stream()).take(2).map(|r| r.unwrap().0.data).collect().await;
+        assert_eq!(got, ["3", "4"]);
     }
 }
