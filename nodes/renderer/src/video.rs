@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 
 use anyhow::{bail, Context as _, Result};
-use image::{imageops, ImageBuffer, Rgb, RgbImage};
+use image::{imageops, RgbImage};
 
 use crate::render::Frame;
 
@@ -20,11 +20,6 @@ pub use gif::Gif;
 /// The frame's pixels as an image, moved (no copy).
 pub fn into_image(frame: Frame) -> RgbImage {
     RgbImage::from_raw(frame.width as u32, frame.height as u32, frame.rgb).expect("a frame holds width × height pixels")
-}
-
-/// The frame's pixels as an image, borrowed.
-pub fn as_image(frame: &Frame) -> ImageBuffer<Rgb<u8>, &[u8]> {
-    ImageBuffer::from_raw(frame.width as u32, frame.height as u32, frame.rgb.as_slice()).expect("a frame holds width × height pixels")
 }
 
 /// A view's video, written while frames come.
@@ -131,6 +126,34 @@ pub struct ContactSheet {
     rows: Vec<Vec<RgbImage>>,
 }
 
+/// `frame` at `width` × `height`, each pixel the mean of those of the frame it covers (the
+/// nearest where it covers less than one): a thumbnail at a fraction of a triangle filter's cost,
+/// which on every 6th frame had stalled the renderer's loop by milliseconds.
+fn shrink(frame: &Frame, width: u32, height: u32) -> RgbImage {
+    // The frame's pixels [start, end) under each of `to` cells along an axis of `from` pixels.
+    let spans = |from: usize, to: usize| -> Vec<(usize, usize)> {
+        (0..to).map(|i| (i * from / to, ((i + 1) * from / to).max(i * from / to + 1))).collect()
+    };
+    let (columns, rows) = (spans(frame.width, width as usize), spans(frame.height, height as usize));
+    let mut out = Vec::with_capacity(width as usize * height as usize * 3);
+    let mut sums = vec![0u32; width as usize * 3];
+    for &(y0, y1) in &rows {
+        sums.fill(0);
+        for line in frame.rgb.chunks_exact(frame.width * 3).take(y1).skip(y0) {
+            for (sum, &(x0, x1)) in sums.chunks_exact_mut(3).zip(&columns) {
+                for p in line[x0 * 3..x1 * 3].chunks_exact(3) {
+                    (0..3).for_each(|c| sum[c] += p[c] as u32);
+                }
+            }
+        }
+        for (sum, &(x0, x1)) in sums.chunks_exact(3).zip(&columns) {
+            let n = ((x1 - x0) * (y1 - y0)) as u32;
+            out.extend(sum.iter().map(|s| ((s + n / 2) / n) as u8));
+        }
+    }
+    RgbImage::from_raw(width, height, out).expect("width × height pixels")
+}
+
 impl ContactSheet {
     pub fn new(every: usize, cell: u32) -> Self {
         ContactSheet { every: every.max(1), cell: cell.max(8), seen: 0, rows: Vec::new() }
@@ -141,7 +164,7 @@ impl ContactSheet {
             self.rows.resize_with(views.len(), Vec::new);
             for (row, v) in self.rows.iter_mut().zip(views) {
                 let width = (self.cell as f64 * v.width as f64 / v.height as f64).round().max(1.0) as u32;
-                row.push(imageops::resize(&as_image(v), width, self.cell, imageops::FilterType::Triangle));
+                row.push(shrink(v, width, self.cell));
             }
         }
         self.seen += 1;
@@ -213,6 +236,18 @@ mod tests {
         assert!(err.contains("8×8") && err.contains("16×16"), "{err}");
         video.finish().unwrap();
         std::fs::remove_file(path).unwrap();
+    }
+
+    #[test]
+    fn a_thumbnail_pixel_is_the_mean_of_those_it_covers() {
+        // 6 × 3, each pixel's red its column times 10 plus its row; green 255, blue 0.
+        let rgb = (0..3).flat_map(|y| (0..6).flat_map(move |x| [x * 10 + y, 255, 0])).collect();
+        let thumbnail = shrink(&Frame { width: 6, height: 3, rgb }, 3, 1);
+        // Columns 0–1, 2–3, 4–5 over rows 0–2: red 5 + 1, 25 + 1, 45 + 1.
+        assert_eq!(thumbnail.as_raw(), &[6, 255, 0, 26, 255, 0, 46, 255, 0]);
+        // Enlarged, each pixel is its nearest.
+        let rgb = vec![10, 20, 30, 40, 50, 60];
+        assert_eq!(shrink(&Frame { width: 2, height: 1, rgb }, 4, 2).as_raw()[..12], [10, 20, 30, 10, 20, 30, 40, 50, 60, 40, 50, 60]);
     }
 
     #[test]
