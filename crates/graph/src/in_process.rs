@@ -105,8 +105,9 @@ impl Registry {
 struct Writer {
     guid: GUID,
     gid: Gid,
-    /// The DDS topic name, `rt/...`.
+    /// The DDS topic name, `rt/...`, and the ROS type name: DDS matches both.
     topic: String,
+    type_name: &'static str,
     /// How many samples a latched writer keeps for late joiners (0: volatile).
     latched_depth: usize,
     participant: DomainParticipant,
@@ -141,8 +142,15 @@ struct Reader {
     /// Its DDS reader's, so that writers do not count it among the readers DDS must serve.
     guid: GUID,
     topic: String,
+    type_name: &'static str,
     with_history: bool,
     inbox: Arc<Inbox>,
+}
+
+impl Reader {
+    fn hears(&self, writer: &Writer) -> bool {
+        self.topic == writer.topic && self.type_name == writer.type_name
+    }
 }
 
 /// Whether `guid` names a live writer of this process.
@@ -201,9 +209,9 @@ impl<M: Message> Publisher<M> {
             _ => 0,
         };
         let guid = dds.guid();
-        let writer = Arc::new(Writer { guid, gid: Gid::from(guid), topic: topic.to_owned(), latched_depth, participant, state: Mutex::default() });
+        let writer = Arc::new(Writer { guid, gid: Gid::from(guid), topic: topic.to_owned(), type_name: M::TYPE_NAME, latched_depth, participant, state: Mutex::default() });
         let mut registry = Registry::lock();
-        for reader in registry.readers().filter(|r| r.topic == writer.topic) {
+        for reader in registry.readers().filter(|r| r.hears(&writer)) {
             writer.attach(&reader.inbox, reader.with_history);
         }
         registry.writers.push(Arc::downgrade(&writer));
@@ -273,9 +281,9 @@ impl<M: Message> Subscription<M> {
             History::KeepAll => DEPTH,
         };
         let with_history = qos.durability == Durability::TransientLocal;
-        let reader = Arc::new(Reader { guid: dds.guid(), topic: topic.to_owned(), with_history, inbox: Inbox::new(depth) });
+        let reader = Arc::new(Reader { guid: dds.guid(), topic: topic.to_owned(), type_name: M::TYPE_NAME, with_history, inbox: Inbox::new(depth) });
         let mut registry = Registry::lock();
-        for writer in registry.writers().filter(|w| w.topic == reader.topic) {
+        for writer in registry.writers().filter(|w| reader.hears(w)) {
             writer.attach(&reader.inbox, with_history);
         }
         registry.readers.push(Arc::downgrade(&reader));
@@ -401,6 +409,9 @@ mod tests {
         let (mut talker, mut listener) = (node("keep_last_talker"), node("keep_last_listener"));
         let publisher = talker.publisher::<std_msgs::String>(topic, qos::reliable()).unwrap();
         let subscription = listener.subscription::<std_msgs::String>(topic, qos::reliable().history(History::KeepLast { depth: 2 })).unwrap();
+        // As DDS, nothing for a subscription of another type on the topic.
+        let _other_type = listener.subscription::<std_msgs::Header>(topic, qos::reliable()).unwrap();
+        assert_eq!(publisher.subscription_count(), 1);
         for i in 0..5 {
             publisher.async_publish(text(i)).await.unwrap();
         }
