@@ -104,7 +104,6 @@ impl Registry {
 
 struct Writer {
     guid: GUID,
-    gid: Gid,
     /// The DDS topic name, `rt/...`, and the ROS type name: DDS matches both.
     topic: String,
     type_name: &'static str,
@@ -159,7 +158,7 @@ pub fn is_local(guid: GUID) -> bool {
 }
 
 fn is_local_gid(gid: Gid) -> bool {
-    Registry::lock().writers().any(|w| w.gid == gid)
+    Registry::lock().writers().any(|w| Gid::from(w.guid) == gid)
 }
 
 /// A tapped writer's samples, in the order published.
@@ -209,7 +208,7 @@ impl<M: Message> Publisher<M> {
             _ => 0,
         };
         let guid = dds.guid();
-        let writer = Arc::new(Writer { guid, gid: Gid::from(guid), topic: topic.to_owned(), type_name: M::TYPE_NAME, latched_depth, participant, state: Mutex::default() });
+        let writer = Arc::new(Writer { guid, topic: topic.to_owned(), type_name: M::TYPE_NAME, latched_depth, participant, state: Mutex::default() });
         let mut registry = Registry::lock();
         for reader in registry.readers().filter(|r| r.hears(&writer)) {
             writer.attach(&reader.inbox, reader.with_history);

@@ -259,9 +259,9 @@ pub fn check_params(kinds: &[NodeKind], nodes: &[LaunchNode]) -> Result<()> {
 }
 
 /// Runs launched nodes in this process, restarting those marked respawn, until all have ended
-/// or shutdown is requested. Each node gets a DDS participant of its own: RustDDS does not
-/// deliver from a writer to a reader of the same participant, so nodes sharing one would not
-/// hear each other.
+/// or shutdown is requested. Each node gets a DDS participant of its own, as a node of its own
+/// process would have (RustDDS neither delivers to nor reports the readers of a writer's own
+/// participant); between themselves they pass messages in process (see [`crate::in_process`]).
 pub async fn run_in_process(discovery: &crate::Discovery, kinds: &[NodeKind], nodes: Vec<LaunchNode>, shutdown: Shutdown) -> Result<()> {
     let mut tasks = Vec::new();
     for launched in nodes {
