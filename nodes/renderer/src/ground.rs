@@ -80,6 +80,9 @@ fn odd_sum(a: f32, b: f32) -> f32 {
 pub struct GroundRow {
     x: Vec<f32>,
     y: Vec<f32>,
+    /// How much of the sun's and the spot's light reaches each point.
+    sun: Vec<f32>,
+    spot: Vec<f32>,
     pub colour: [Vec<f32>; 3],
 }
 
@@ -157,6 +160,15 @@ impl<'a> GroundView<'a> {
     pub fn coverage(&self, y: usize, samples: &[[f32; 2]; 4], bits: &mut [u8]) -> bool {
         let [a, b, c] = self.plane;
         let rows = samples.map(|o| a * o[0] + b * (y as f32 + o[1]) + c);
+        // The inverse depth is linear along the row: where each sample sees the same at both
+        // ends, it does all along (every row but the horizon's, for a level camera).
+        let last = a * (bits.len() as f32 - 1.0);
+        let ends = rows.map(|r| (r > FAR, r + last > FAR));
+        if ends.iter().all(|(first, last)| first == last) {
+            let same: u8 = ends.iter().enumerate().map(|(s, e)| (e.0 as u8) << s).sum();
+            bits.fill(same);
+            return same != 0 && same != 0b1111;
+        }
         let mut horizon = false;
         for (x, bits) in bits.iter_mut().enumerate() {
             let g = a * x as f32;
@@ -195,25 +207,26 @@ impl<'a> GroundView<'a> {
         if !(self.covers(0.5, y, 0.0) || self.covers(width as f32 - 0.5, y, 0.0)) {
             return false;
         }
-        for v in [&mut row.x, &mut row.y].into_iter().chain(&mut row.colour) {
+        for v in [&mut row.x, &mut row.y, &mut row.sun, &mut row.spot].into_iter().chain(&mut row.colour) {
             v.resize(width, 0.0);
         }
         let (xs, ys) = (&mut row.x[..width], &mut row.y[..width]);
         for i in 0..width {
             (xs[i], ys[i]) = self.meet(i as f32 + 0.5, y);
         }
+        // How much of each light reaches the points: looked up only inside the maps' footprints.
+        let height = self.scene.stage.ground_height as f32;
+        for (reaching, (map, footprint)) in [&mut row.sun, &mut row.spot].into_iter().zip([self.scene.sun, self.scene.spot].into_iter().zip(&self.footprints)) {
+            for i in 0..width {
+                reaching[i] = lit(map, footprint, &Point3::new(xs[i], ys[i], height));
+            }
+        }
         let [r, g, b] = &mut row.colour;
         let (r, g, b) = (&mut r[..width], &mut g[..width], &mut b[..width]);
+        let (sun, spot) = (&row.sun[..width], &row.spot[..width]);
         let light = self.light;
         for i in 0..width {
-            [r[i], g[i], b[i]] = light.colour(xs[i], ys[i], 1.0, 1.0);
-        }
-        for i in 0..width {
-            let (x, y) = (row.x[i], row.y[i]);
-            if self.footprints.iter().any(|b| inside(b, x, y)) {
-                let c = self.shaded(x, y);
-                (0..3).for_each(|k| row.colour[k][i] = c[k]);
-            }
+            [r[i], g[i], b[i]] = light.colour(xs[i], ys[i], sun[i], spot[i]);
         }
         true
     }

@@ -155,6 +155,30 @@ fn the_ground_hides_what_lies_below_it() {
 }
 
 #[test]
+fn the_horizon_is_anti_aliased_level_or_tilted() {
+    // Grey ground under a blue sky, no body in sight; where the ground ends (80 m away) a
+    // pixel's samples see some of each. Level, that is row 130 (cy + fy · 0.5 m / 80 m =
+    // 130.2: three of its four samples below); rolled, a slanted line across the view.
+    let (surface, pose) = body(vec![sphere(Point3::new(0.0, 50.0, 0.5), 0.1, 8, 16)], [0.8, 0.0, 0.0]);
+    let (lights, mut stage) = sun_only(Vector3::new(0.0, 0.0, -1.0), false);
+    stage.ground_height = 0.0;
+    stage.tiles = [[0.5; 3]; 2];
+    let k = Intrinsics::from_fov(256, 256, 40.0);
+    let eye = Point3::new(0.0, 0.0, 0.5);
+    let level = Camera::look_at("level", k.clone(), eye, Point3::new(-10.0, 0.0, 0.5), Vector3::z());
+    let rolled = Camera::look_at("rolled", k, eye, Point3::new(-10.0, 0.0, 0.5), Vector3::new(0.0, 0.2, 1.0));
+    let frames = Renderer::new(lights, stage, 256, 2).render(&surface, &pose, &[level, rolled], &subject());
+    // Red is 0 in the sky and 0.5 on the ground: between, a blend.
+    let blended = |frame: &Frame, y: usize| (0..frame.width).filter(|&x| (0.05..0.45).contains(&linear(frame, x, y)[0])).count();
+    let row_130 = blended(&frames[0], 130);
+    assert_eq!(row_130, 256, "row 130 of the level view blends sky and ground in {row_130} of 256 pixels");
+    let level_elsewhere: usize = (0..256).filter(|&y| y != 130).map(|y| blended(&frames[0], y)).sum();
+    assert_eq!(level_elsewhere, 0, "other rows of the level view are sky or ground");
+    let tilted: usize = (0..256).map(|y| blended(&frames[1], y)).sum();
+    assert!(tilted > 200, "the rolled view's horizon blends in {tilted} pixels");
+}
+
+#[test]
 fn lighting_the_corners_of_small_triangles_looks_like_lighting_every_pixel() {
     // A finely divided sphere under both lights, with highlights, and a plate over it that
     // shadows part of it; drawn where it was a frame before, so that a view's vertex light
