@@ -42,7 +42,7 @@ launch:
     # The next frame is deformed while this one renders.
     - {name: pace_window, value: 2}
     # The avatar and the recorder.
-    - {name: pace_subscribers, value: 2}
+    - {name: joint_subscribers, value: 2}
 
 - node:
     pkg: a2v

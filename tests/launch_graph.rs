@@ -87,11 +87,12 @@ fn skeletons_graph_records_a_stream_of_every_action() {
 const VIEWS: [&str; 4] = ["front", "left", "back", "right"];
 
 /// The demo graph for two actions of `length` frames, small views of the untextured template
-/// (one skin colour, which the checks can tell from sky and ground); returns the output folder.
-fn run_demo(domain: u16, length: usize, extra: &[&str]) -> Scratch {
+/// (one skin colour, which the checks can tell from sky and ground), with the launcher's `flags`
+/// and more launch arguments; returns the output folder.
+fn run_demo(domain: u16, length: usize, flags: &[&str], more: &[&str]) -> Scratch {
     let out = scratch_dir("demo");
     let args = [format!("out:={}", out.display()), "actions:=walk,jump".into(), format!("length:={length}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into(), "video:=gif".into()];
-    let run = a2v(domain).args(["--threads", "1", "launch"]).args(extra).arg(repo("launch_configs/demo.launch.yaml")).args(args).output().unwrap();
+    let run = a2v(domain).args(["--threads", "1", "launch"]).args(flags).arg(repo("launch_configs/demo.launch.yaml")).args(args).args(more).output().unwrap();
     assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
     out
 }
@@ -103,7 +104,7 @@ fn stamp_of(m: &serde_json::Value) -> (i64, i64) {
 #[test]
 fn demo_graph_records_every_frame_from_action_to_images() {
     let n = 12;
-    let out = run_demo(58, n, &[]);
+    let out = run_demo(58, n, &[], &[]);
     let recorded = read_with_peers(&out.join("bag"));
     let joints = values_on(&recorded, "/joint_states");
     assert_eq!(joints.len(), 2 * n, "two clips of {n} frames");
@@ -189,9 +190,23 @@ fn body_where_the_mesh_projects(view: &str, image: &serde_json::Value, info: &se
 }
 
 #[test]
+fn demo_graph_in_real_time_records_every_joint_state_and_mesh() {
+    // Streaming on the clock, the generator waits for its readers (the avatar and the recorder)
+    // before its first frame; the renderer may skip meshes, never invent them.
+    let n = 12;
+    let out = run_demo(60, n, &[], &["pace:=", "every_mesh:=false"]);
+    let recorded = read_with_peers(&out.join("bag"));
+    let stamps: Vec<(i64, i64)> = values_on(&recorded, "/joint_states").iter().map(stamp_of).collect();
+    assert_eq!(stamps.len(), 2 * n, "two clips of {n} frames");
+    assert_eq!(values_on(&recorded, "/avatar/mesh").iter().map(stamp_of).collect::<Vec<_>>(), stamps, "a mesh per joint state");
+    let drawn: Vec<(i64, i64)> = values_on(&recorded, "/camera/front/image_raw").iter().map(stamp_of).collect();
+    assert!(!drawn.is_empty() && drawn.iter().all(|s| stamps.contains(s)), "images stamped like meshes: {drawn:?}");
+}
+
+#[test]
 fn demo_graph_as_processes_records_every_frame_too() {
     let n = 8;
-    let out = run_demo(59, n, &["--processes"]);
+    let out = run_demo(59, n, &["--processes"], &[]);
     let recorded = read_with_peers(&out.join("bag"));
     let stamps: Vec<(i64, i64)> = values_on(&recorded, "/joint_states").iter().map(stamp_of).collect();
     assert_eq!(stamps.len(), 2 * n);

@@ -34,7 +34,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("origin_y", 0.0, "y (m) in world_frame where the motion starts"),
         ParamSpec::new("pace", "", "a sensor_msgs/CameraInfo topic stamped per frame downstream (a renderer's camera_info): each frame waits for the last one's, so that a slower graph loses none; stamps stay on the rate's grid. Empty: real time"),
         ParamSpec::new("pace_window", 1i64, "with pace: frames in flight downstream; 1 waits for each frame's message before sending the next, 2 sends the next as soon as the one before this one is back (the next is deformed while this one renders; the renderer must then draw every mesh)"),
-        ParamSpec::new("pace_subscribers", 1i64, "with pace: joint_states readers to wait for before the first frame (the avatar, a recorder)"),
+        ParamSpec::new("joint_subscribers", 0i64, "readers of joint_states to wait for (up to 30 s) before the first frame (the avatar, a recorder), so that they miss none"),
         ParamSpec::new("linger", 1.0, "seconds to stay after the last clip (loop false), so that what is downstream finishes"),
     ]
 }
@@ -79,8 +79,9 @@ pub async fn run(mut node: Node) -> Result<()> {
     let mut commands = std::pin::pin!(commands.async_stream());
     let mut pace = match p.str("pace") {
         "" => None,
-        topic => Some(Pace::new(&mut node, topic, &out, usize::try_from(p.i64("pace_subscribers")).unwrap_or(0)).await?),
+        topic => Some(Pace::new(&mut node, topic)?),
     };
+    node.wait_for_subscribers(&out.joints, usize::try_from(p.i64("joint_subscribers")).unwrap_or(0), Duration::from_secs(30)).await;
     let window = usize::try_from(p.i64("pace_window")).ok().filter(|w| (1..=16).contains(w)).context("pace_window must be 1..16 frames")?;
     // Stamps sent and not yet heard back from pace, oldest first.
     let mut in_flight = std::collections::VecDeque::new();
@@ -162,10 +163,8 @@ struct Pace {
 }
 
 impl Pace {
-    async fn new(node: &mut Node, topic: &str, out: &Outputs, subscribers: usize) -> Result<Self> {
+    fn new(node: &mut Node, topic: &str) -> Result<Self> {
         let done = node.subscription::<CameraInfo>(topic, qos::reliable())?;
-        // The readers of the joint states (bounded: a graph without them should still run).
-        node.wait_for_subscribers(&out.joints, subscribers, Duration::from_secs(30)).await;
         Ok(Pace { topic: node.resolve(topic), done, timeout: Duration::from_secs(5), first: true })
     }
 
