@@ -257,7 +257,8 @@ impl Shared<'_> {
             // ...then the body's box and the horizon's pixels, sample by sample.
             for x in if horizon { 0..width } else { body_span } {
                 let (bits, base) = (ground_bits[x], (y * width + x) * 4);
-                let body = (x0..x1).contains(&x) && vis.id[base..base + 4] != [EMPTY; 4];
+                // (EMPTY has every bit set: the four are all EMPTY where their AND is.)
+                let body = (x0..x1).contains(&x) && vis.id[base..base + 4].iter().fold(EMPTY, |all, &id| all & id) != EMPTY;
                 if body || (bits != 0 && bits != ALL_SAMPLES) {
                     let centre_ground = has_ground.then(|| std::array::from_fn(|channel| ground_row.colour[channel][x]));
                     let colour = self.pixel(&view, x, y, bits, body, &sky, centre_ground);

@@ -30,11 +30,13 @@ struct Palette {
     quant: NeuQuant,
     /// 256 colours, the last unused (it marks unchanged pixels).
     rgb: Vec<u8>,
-    /// A palette index, or NOT_YET before a pixel of the cell has been seen.
-    cells: Vec<u16>,
+    /// A palette index, or NOT_YET before a pixel of the cell has been seen: a byte each, so
+    /// that the table (256 KiB) stays in the L2 cache.
+    cells: Vec<u8>,
 }
 
-const NOT_YET: u16 = u16::MAX;
+/// No colour of the palette is UNCHANGED's.
+const NOT_YET: u8 = UNCHANGED;
 
 impl Palette {
     fn of(image: &RgbImage) -> Self {
@@ -49,9 +51,9 @@ impl Palette {
         let cell = ((p[0] as usize >> 2) << 12) | ((p[1] as usize >> 2) << 6) | (p[2] as usize >> 2);
         if self.cells[cell] == NOT_YET {
             let centre = p.map(|c| (c & !3) + 2);
-            self.cells[cell] = self.quant.index_of(&[centre[0], centre[1], centre[2], 255]) as u16;
+            self.cells[cell] = self.quant.index_of(&[centre[0], centre[1], centre[2], 255]) as u8;
         }
-        self.cells[cell] as u8
+        self.cells[cell]
     }
 
     /// Root mean square error of mapping a sample of the image's pixels, in 8-bit levels.
