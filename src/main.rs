@@ -147,9 +147,9 @@ enum BagCommand {
         output: Option<PathBuf>,
         #[arg(long, default_value = "zstd")]
         compression: ChunkCompression,
-        /// zstd's or lz4's level (0: the library's default, zstd 3).
-        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(0..=22))]
-        compression_level: u32,
+        /// zstd's level, -7 (fastest) to 22 (0: the library's default, 3), or lz4's, 0 to 12.
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+        compression_level: i32,
         /// Split into a new file after this many bytes.
         #[arg(long)]
         max_bag_size: Option<u64>,
@@ -335,7 +335,7 @@ async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
                 output: output.clone(),
                 topics,
                 all,
-                bag: BagOptions { compression, compression_level, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
+                bag: BagOptions { compression, compression_level: compression.check_level(compression_level)?, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
                 max_messages,
             };
             let context = a2v_graph::context_from_env()?;

@@ -9,14 +9,14 @@ use anyhow::{Context as _, Result};
 
 use crate::play::{play, PlayOptions};
 use crate::record::{record, RecordOptions};
-use crate::writer::BagOptions;
+use crate::writer::{BagOptions, ChunkCompression};
 
 pub fn recorder_params() -> Vec<ParamSpec> {
     vec![
         ParamSpec::new("output", "bag", "bag folder to create; must not exist"),
         ParamSpec::new("topics", Vec::<String>::new(), "topics to record; empty records all"),
         ParamSpec::new("compression", "zstd", "chunk compression: zstd, lz4 or none"),
-        ParamSpec::new("compression_level", 1i64, "zstd's or lz4's level (0: the library's default, zstd 3); 1 is the fastest of zstd's"),
+        ParamSpec::new("compression_level", 1i64, "zstd's level, -7 (fastest) to 22 (0: the library's default, 3), or lz4's, 0 to 12"),
         ParamSpec::new("max_bag_size", 0i64, "split into a new file after this many bytes; 0 never"),
         ParamSpec::new("max_bag_duration", 0.0, "split into a new file after this many seconds; 0 never"),
         ParamSpec::new("max_messages", 0i64, "stop after this many messages; 0 runs until shutdown"),
@@ -38,13 +38,14 @@ pub fn player_params() -> Vec<ParamSpec> {
 pub fn record_options(node: &Node) -> Result<RecordOptions> {
     let p = node.params();
     let positive = |v: i64| (v > 0).then_some(v as u64);
+    let compression: ChunkCompression = p.str("compression").parse()?;
     Ok(RecordOptions {
         output: PathBuf::from(p.str("output")),
         topics: p.strings("topics").to_vec(),
         all: p.strings("topics").is_empty(),
         bag: BagOptions {
-            compression: p.str("compression").parse()?,
-            compression_level: u32::try_from(p.i64("compression_level")).ok().filter(|&l| l <= 22).context("compression_level must be 0..22")?,
+            compression,
+            compression_level: compression.check_level(i32::try_from(p.i64("compression_level")).unwrap_or(i32::MAX)).context("compression_level")?,
             max_file_size: positive(p.i64("max_bag_size")),
             max_file_duration: (p.f64("max_bag_duration") > 0.0).then(|| Duration::from_secs_f64(p.f64("max_bag_duration"))),
             ..BagOptions::default()

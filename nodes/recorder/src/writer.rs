@@ -24,6 +24,21 @@ pub enum ChunkCompression {
     Zstd,
 }
 
+impl ChunkCompression {
+    /// zstd takes -7 (fastest) to 22, lz4 0 to 12. For the demo's bag zstd at 1 took about
+    /// 40 % less CPU than at 3 for a bag 4 % larger; at -1, a fifth less again for 7 % larger
+    /// (docs/BENCHMARKS.md).
+    pub fn check_level(self, level: i32) -> Result<i32> {
+        let range = match self {
+            ChunkCompression::Zstd => -7..=22,
+            ChunkCompression::Lz4 => 0..=12,
+            ChunkCompression::None => return Ok(level),
+        };
+        anyhow::ensure!(range.contains(&level), "compression level {level} is not one of {self:?}'s ({} to {})", range.start(), range.end());
+        Ok(level)
+    }
+}
+
 impl std::str::FromStr for ChunkCompression {
     type Err = anyhow::Error;
     fn from_str(s: &str) -> Result<Self> {
@@ -39,9 +54,9 @@ impl std::str::FromStr for ChunkCompression {
 #[derive(Clone, Debug)]
 pub struct BagOptions {
     pub compression: ChunkCompression,
-    /// zstd's or lz4's level; 0 is the library's default (zstd 3). At level 1, writing the
-    /// demo's bag took about 40 % less CPU than at 3, for a bag about 4 % larger.
-    pub compression_level: u32,
+    /// zstd's level (negative: its fast levels) or lz4's; 0 is the library's default (zstd
+    /// 3). See [`ChunkCompression::check_level`].
+    pub compression_level: i32,
     pub chunk_size: u64,
     /// Start a new file once the current one holds this many bytes.
     pub max_file_size: Option<u64>,
@@ -222,7 +237,8 @@ pub(crate) fn write_options(options: &BagOptions) -> mcap::WriteOptions {
         .library(concat!("action2video a2v-recorder ", env!("CARGO_PKG_VERSION")))
         .compression(compression)
         .chunk_size(Some(options.chunk_size))
-        .compression_level(options.compression_level)
+        // mcap takes a u32 and hands zstd `level as i32`: a negative level passes through.
+        .compression_level(options.compression_level as u32)
 }
 
 /// Adds the schema (full ros2msg definition) and channel (cdr, with rosbag2's metadata) of a topic.
@@ -304,7 +320,7 @@ mod tests {
             })
             .collect();
         let payload = a2v_msgs::to_cdr(&a2v_msgs::std_msgs::String { data: text.concat() });
-        let size = |level: u32| {
+        let size = |level: i32| {
             let dir = root.join(format!("level{level}"));
             let mut bag = BagWriter::create(&dir, BagOptions { compression_level: level, ..BagOptions::default() }).unwrap();
             bag.add_topic("/text", "std_msgs/msg/String", vec![]).unwrap();
@@ -316,8 +332,19 @@ mod tests {
             assert_eq!(scan_file(&file).unwrap().messages.len(), 4);
             std::fs::metadata(file).unwrap().len()
         };
-        let (fast, thorough) = (size(1), size(15));
+        let (fastest, fast, thorough) = (size(-7), size(1), size(15));
         std::fs::remove_dir_all(&root).unwrap();
         assert!(thorough * 10 < fast * 9, "level 15 gives {thorough} bytes, level 1 {fast}");
+        // (A negative level read as a large one would compress better, not worse.)
+        assert!(fast < fastest, "level 1 gives {fast} bytes, level -7 {fastest}");
+    }
+
+    #[test]
+    fn a_level_outside_the_compressions_range_is_refused_naming_it() {
+        assert_eq!(ChunkCompression::Zstd.check_level(-7).unwrap(), -7);
+        let err = ChunkCompression::Zstd.check_level(23).unwrap_err().to_string();
+        assert!(err.contains("23") && err.contains("-7 to 22"), "{err}");
+        let err = ChunkCompression::Lz4.check_level(-1).unwrap_err().to_string();
+        assert!(err.contains("-1") && err.contains("0 to 12"), "{err}");
     }
 }
