@@ -131,7 +131,9 @@ fn the_classifier_learns_to_tell_actions_apart() {
     let net = Classifier::new(&vs.root(), 12);
     let mut opt = nn::Adam::default().build(&vs, 3e-3).unwrap();
     let mut rng = synthetic::Rng::new(2);
-    for _ in 0..40 {
+    // The initial weights come from libtorch's global generator, which the file's other tests
+    // draw from at the same time: 40 steps left one start in twelve at 0.90, 80 none under 0.96.
+    for _ in 0..80 {
         let (poses, _, labels) = data.batch(&mut rng, 24);
         let (_, logits) = net.forward(&poses);
         opt.backward_step(&logits.cross_entropy_for_logits(&labels));

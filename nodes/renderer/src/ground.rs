@@ -162,8 +162,8 @@ impl<'a> GroundView<'a> {
         let rows = samples.map(|o| a * o[0] + b * (y as f32 + o[1]) + c);
         // The inverse depth is linear along the row: where each sample sees the same at both
         // ends, it does all along (every row but the horizon's, for a level camera).
-        let last = a * (bits.len() as f32 - 1.0);
-        let ends = rows.map(|r| (r > FAR, r + last > FAR));
+        let across = a * (bits.len() as f32 - 1.0);
+        let ends = rows.map(|r| (r > FAR, r + across > FAR));
         if ends.iter().all(|(first, last)| first == last) {
             let same: u8 = ends.iter().enumerate().map(|(s, e)| (e.0 as u8) << s).sum();
             bits.fill(same);
