@@ -335,7 +335,7 @@ async fn bag(command: BagCommand, shutdown: Shutdown) -> Result<()> {
                 output: output.clone(),
                 topics,
                 all,
-                bag: BagOptions { compression, compression_level: compression.check_level(compression_level)?, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
+                bag: BagOptions { compression, compression_level: compression.check_level(compression_level.into())?, max_file_size: max_bag_size, max_file_duration: max_bag_duration.map(Duration::from_secs_f64), ..BagOptions::default() },
                 max_messages,
             };
             let context = a2v_graph::context_from_env()?;

@@ -45,7 +45,7 @@ pub fn record_options(node: &Node) -> Result<RecordOptions> {
         all: p.strings("topics").is_empty(),
         bag: BagOptions {
             compression,
-            compression_level: compression.check_level(i32::try_from(p.i64("compression_level")).unwrap_or(i32::MAX)).context("compression_level")?,
+            compression_level: compression.check_level(p.i64("compression_level")).context("compression_level")?,
             max_file_size: positive(p.i64("max_bag_size")),
             max_file_duration: (p.f64("max_bag_duration") > 0.0).then(|| Duration::from_secs_f64(p.f64("max_bag_duration"))),
             ..BagOptions::default()

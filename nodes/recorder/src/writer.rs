@@ -28,14 +28,14 @@ impl ChunkCompression {
     /// zstd takes -7 (fastest) to 22, lz4 0 to 12. For the demo's bag zstd at 1 took about
     /// 40 % less CPU than at 3 for a bag 4 % larger; at -1, a fifth less again for 7 % larger
     /// (docs/BENCHMARKS.md).
-    pub fn check_level(self, level: i32) -> Result<i32> {
+    pub fn check_level(self, level: i64) -> Result<i32> {
         let range = match self {
             ChunkCompression::Zstd => -7..=22,
             ChunkCompression::Lz4 => 0..=12,
-            ChunkCompression::None => return Ok(level),
+            ChunkCompression::None => i64::from(i32::MIN)..=i64::from(i32::MAX),
         };
         anyhow::ensure!(range.contains(&level), "compression level {level} is not one of {self:?}'s ({} to {})", range.start(), range.end());
-        Ok(level)
+        Ok(level as i32)
     }
 }
 

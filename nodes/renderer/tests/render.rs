@@ -17,6 +17,14 @@ fn sun_only(direction: Vector3<f64>, shadows: bool) -> (Lights, Stage) {
     (lights, stage)
 }
 
+/// [`sun_only`] from straight above, without shadows, over a plain grey ground at z = 0.
+fn grey_ground_under_the_sun() -> (Lights, Stage) {
+    let (lights, mut stage) = sun_only(Vector3::new(0.0, 0.0, -1.0), false);
+    stage.ground_height = 0.0;
+    stage.tiles = [[0.5; 3]; 2];
+    (lights, stage)
+}
+
 fn linear(frame: &Frame, x: usize, y: usize) -> [f32; 3] {
     let i = (y * frame.width + x) * 3;
     std::array::from_fn(|k| srgb_to_linear(frame.rgb[i + k] as f32 / 255.0))
@@ -134,9 +142,7 @@ fn the_left_view_of_a_left_right_symmetric_body_mirrors_the_right_view() {
 fn the_ground_hides_what_lies_below_it() {
     // A red sphere sunk halfway into a grey ground, seen from the side and a little above.
     let (surface, pose) = body(vec![sphere(Point3::new(0.0, 0.0, 0.0), 0.5, 48, 96)], [0.8, 0.0, 0.0]);
-    let (lights, mut stage) = sun_only(Vector3::new(0.0, 0.0, -1.0), false);
-    stage.ground_height = 0.0;
-    stage.tiles = [[0.5; 3]; 2];
+    let (lights, stage) = grey_ground_under_the_sun();
     let mut renderer = Renderer::new(lights, stage, 256, 2);
     let k = Intrinsics::from_fov(256, 256, 40.0);
     let camera = Camera::look_at("c", k, Point3::new(3.0, 0.0, 0.5), Point3::new(0.0, 0.0, 0.0), Vector3::z());
@@ -160,9 +166,7 @@ fn the_horizon_is_anti_aliased_level_or_tilted() {
     // pixel's samples see some of each. Level, that is row 130 (cy + fy · 0.5 m / 80 m =
     // 130.2: three of its four samples below); rolled, a slanted line across the view.
     let (surface, pose) = body(vec![sphere(Point3::new(0.0, 50.0, 0.5), 0.1, 8, 16)], [0.8, 0.0, 0.0]);
-    let (lights, mut stage) = sun_only(Vector3::new(0.0, 0.0, -1.0), false);
-    stage.ground_height = 0.0;
-    stage.tiles = [[0.5; 3]; 2];
+    let (lights, stage) = grey_ground_under_the_sun();
     let k = Intrinsics::from_fov(256, 256, 40.0);
     let eye = Point3::new(0.0, 0.0, 0.5);
     let level = Camera::look_at("level", k.clone(), eye, Point3::new(-10.0, 0.0, 0.5), Vector3::z());

@@ -103,10 +103,13 @@ impl Lzw {
         let last_code = loop {
             let byte = indices[at];
             let mut run = run_length(&indices[at..], byte);
-            // The string is a run of `byte` longer than the table holds: the longest it holds
-            // goes out, and the run one longer gets the next code.
-            while run > self.runs[byte as usize].len() + 1 {
+            // While the run of `byte` is longer than the table holds, the longest it holds goes
+            // out and the run one longer gets the next code.
+            loop {
                 let known = self.runs[byte as usize].len() + 1;
+                if run <= known {
+                    break;
+                }
                 bits.put(run_code(&self.runs[byte as usize], byte, known), codes.width);
                 if codes.advance(&mut bits) {
                     self.runs[byte as usize].push(codes.next as u16);
