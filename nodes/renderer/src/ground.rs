@@ -1,13 +1,14 @@
 //! The ground plane as one view sees it: where a pixel's ray meets it, its checkerboard, and
 //! its light. A row of pixels is shaded in branch-free f32 loops that the compiler turns into
-//! vector code; only the pixels inside a shadow map's footprint look the map up.
+//! vector code; only the pixels whose ground points lie inside a shadow map's footprint look
+//! the map up.
 
 use nalgebra::{Point3, Vector3};
 
 use crate::camera::Camera;
 use crate::scene::SpotCone;
 use crate::shading::Lighting;
-use crate::shadow::ShadowMap;
+use crate::shadow::{HalfPlanes, ShadowMap};
 
 /// The ground ends this far away (in inverse depth: 1/80 m).
 const FAR: f32 = 1.0 / 80.0;
@@ -24,8 +25,9 @@ pub struct GroundView<'a> {
     /// The ground's inverse depth, a·x + b·y + c in pixels.
     plane: [f32; 3],
     light: Light,
-    /// Where each map may shadow the ground (x from, x to, y from, y to); empty without shadows.
-    footprints: [[f32; 4]; 2],
+    /// Where each map may shadow the ground (see [`ShadowMap::footprint`]); None where it
+    /// shadows none of it, or there are no shadows.
+    footprints: [Option<HalfPlanes>; 2],
 }
 
 /// The ground's tiles and light, copied out of the scene so that loops over a row read them
@@ -86,24 +88,15 @@ pub struct GroundRow {
     pub colour: [Vec<f32>; 3],
 }
 
-/// Whether a ground point lies in a box (x from, x to, y from, y to).
+/// How much of a map's light reaches a ground point, where its footprint is `Some`.
 #[inline(always)]
-fn inside(b: &[f32; 4], x: f32, y: f32) -> bool {
-    x >= b[0] && x <= b[1] && y >= b[2] && y <= b[3]
-}
-
-/// How much of a map's light reaches a ground point (with `footprint`, that map's).
-#[inline(always)]
-fn lit(map: &ShadowMap, footprint: &[f32; 4], p: &Point3<f32>) -> f32 {
-    if inside(footprint, p.x, p.y) {
+fn lit(map: &ShadowMap, footprint: &Option<HalfPlanes>, p: &Point3<f32>) -> f32 {
+    if footprint.is_some() {
         map.light_at(p, &Vector3::z())
     } else {
         1.0
     }
 }
-
-const NOWHERE: [f32; 4] = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
-const EVERYWHERE: [f32; 4] = [f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY];
 
 impl<'a> GroundView<'a> {
     /// None when the camera is not above the ground.
@@ -131,8 +124,7 @@ impl<'a> GroundView<'a> {
             spot_above: [scene.spot_eye.x, scene.spot_eye.y, scene.spot_eye.z - ground as f32],
             cone: scene.cone,
         };
-        let footprint = |map: &ShadowMap| map.footprint(ground as f32).unwrap_or(EVERYWHERE);
-        let footprints = if l.shadows { [footprint(scene.sun), footprint(scene.spot)] } else { [NOWHERE; 2] };
+        let footprints = if l.shadows { [scene.sun, scene.spot].map(|map| map.footprint(ground as f32)) } else { [None; 2] };
         Some(GroundView {
             scene,
             origin: origin.cast(),
@@ -200,6 +192,34 @@ impl<'a> GroundView<'a> {
         self.shaded(gx, gy)
     }
 
+    /// The pixels of the row through `y` whose ground points lie inside `planes`, and one more
+    /// at each end against rounding. Where a row sees the ground, its pixels' ground points
+    /// move along a line, so each half-plane holds a run of them: with the ray d = d0 + d1·x
+    /// going down (d.z < 0), the point p = eye + d·drop/d.z is in a·p.x + b·p.y ≥ c iff
+    /// k·d.z + drop·(a·d.x + b·d.y) ≤ 0 with k = a·eye.x + b·eye.y − c, a condition linear in x.
+    fn inside(&self, planes: &HalfPlanes, y: f32, width: usize) -> std::ops::Range<usize> {
+        let (d0, d1) = ((self.origin + self.along_y * y).cast::<f64>(), self.along_x.cast::<f64>());
+        let (eye, drop) = (self.eye.cast::<f64>(), self.drop as f64);
+        // x from, x to, where every condition l0 + l1·x ≤ 0 holds; the first keeps d.z < 0.
+        let (mut from, mut to) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (l0, l1) in std::iter::once((d0.z, d1.z)).chain(planes.iter().map(|&[a, b, c]| {
+            let k = a * eye.x + b * eye.y - c;
+            (k * d0.z + drop * (a * d0.x + b * d0.y), k * d1.z + drop * (a * d1.x + b * d1.y))
+        })) {
+            if l1 > 0.0 {
+                to = to.min(-l0 / l1);
+            } else if l1 < 0.0 {
+                from = from.max(-l0 / l1);
+            } else if l0 > 0.0 {
+                return 0..0;
+            }
+        }
+        // Pixel i's centre is at i + 0.5.
+        let pixel = |x: f64| (x - 0.5).clamp(-2.0, width as f64 + 2.0);
+        let (first, last) = (pixel(from).ceil() - 1.0, pixel(to).floor() + 1.0);
+        (first.max(0.0) as usize)..((last + 1.0).clamp(0.0, width as f64) as usize)
+    }
+
     /// Shades a row of pixel centres; false, and nothing shaded, when the row sees no ground.
     #[inline(always)]
     pub fn row(&self, y: usize, width: usize, row: &mut GroundRow) -> bool {
@@ -217,8 +237,11 @@ impl<'a> GroundView<'a> {
         // How much of each light reaches the points: looked up only inside the maps' footprints.
         let height = self.scene.stage.ground_height as f32;
         for (reaching, (map, footprint)) in [&mut row.sun, &mut row.spot].into_iter().zip([self.scene.sun, self.scene.spot].into_iter().zip(&self.footprints)) {
-            for i in 0..width {
-                reaching[i] = lit(map, footprint, &Point3::new(xs[i], ys[i], height));
+            reaching[..width].fill(1.0);
+            if let Some(planes) = footprint {
+                for i in self.inside(planes, y, width) {
+                    reaching[i] = map.light_at(&Point3::new(xs[i], ys[i], height), &Vector3::z());
+                }
             }
         }
         let [r, g, b] = &mut row.colour;
@@ -229,5 +252,59 @@ impl<'a> GroundView<'a> {
             [r[i], g[i], b[i]] = light.colour(xs[i], ys[i], sun[i], spot[i]);
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::scene::{Lights, Stage};
+    use crate::shapes::{body, sphere};
+
+    /// A row looks its maps up only inside their footprints: every pixel it leaves out is one
+    /// the map finds lit, for level, steep, rolled and upturned cameras (horizon rows too).
+    #[test]
+    fn rows_look_up_every_pixel_a_map_may_shadow_and_few_more() {
+        let centre = Point3::new(0.3, -0.2, 0.8);
+        let (surface, pose) = body(vec![sphere(centre, 0.4, 24, 48)], [0.8; 3]);
+        let (lights, stage) = (Lights { sun_direction: Vector3::new(0.4, 0.3, -1.0).normalize(), ..Lights::default() }, Stage { ground_height: 0.0, ..Stage::default() });
+        let spot_eye = Point3::new(0.0, 0.0, lights.spot_height);
+        let (mut sun, mut spot) = (ShadowMap::new(256), ShadowMap::new(256));
+        sun.directional(lights.sun_direction, centre.cast(), 0.6);
+        spot.spot(spot_eye, centre.cast(), 0.6);
+        sun.draw(&surface, &pose, true);
+        spot.draw(&surface, &pose, true);
+        let scene = Lighting { lights: &lights, stage: &stage, sun: &sun, spot: &spot, spot_eye: spot_eye.cast(), cone: lights.cone(), avx2: true };
+        let at = |eye: [f64; 3], target: [f64; 3], up: [f64; 3]| Camera::look_at("c", Intrinsics::from_fov(96, 96, 50.0), eye.into(), target.into(), Vector3::from(up));
+        let cameras = [
+            at([3.0, 0.0, 0.5], [0.0, 0.0, 0.5], [0.0, 0.0, 1.0]),
+            at([-2.0, -2.0, 0.5], [0.0, 0.0, 0.5], [0.0, 0.0, 1.0]),
+            at([0.5, 0.0, 4.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            at([2.5, 1.0, 0.8], [0.0, 0.0, 0.3], [0.0, 0.5, 1.0]),
+            at([2.0, 0.0, 0.3], [0.0, 0.0, 1.2], [0.0, 0.0, 1.0]),
+        ];
+        let mut row = GroundRow::default();
+        let (mut ground, mut looked_up, mut shadowed) = (0, 0, 0);
+        for camera in &cameras {
+            let view = GroundView::new(&scene, camera).expect("above the ground");
+            for y in 0..96 {
+                if !view.row(y, 96, &mut row) {
+                    continue;
+                }
+                for (map, reaching, planes) in [(&sun, &row.sun, &view.footprints[0]), (&spot, &row.spot, &view.footprints[1])] {
+                    let planes = planes.as_ref().expect("a footprint");
+                    looked_up += view.inside(planes, y as f32 + 0.5, 96).len();
+                    for x in 0..96 {
+                        let expected = map.light_at(&Point3::new(row.x[x], row.y[x], 0.0), &Vector3::z());
+                        assert_eq!(reaching[x], expected, "pixel ({x}, {y})");
+                        shadowed += (expected < 1.0) as usize;
+                        ground += 1;
+                    }
+                }
+            }
+        }
+        assert!(shadowed > 1000, "{shadowed} shadowed");
+        assert!(looked_up < ground / 4, "{looked_up} of {ground} looked up");
     }
 }

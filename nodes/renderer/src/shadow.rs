@@ -161,32 +161,49 @@ impl ShadowMap {
         (lit / 9.0).min(1.0)
     }
 
-    /// The box (x from, x to, y from, y to) on the horizontal plane at `height` outside which
-    /// [`Self::light_at`] finds the plane lit; None where that is not bounded.
-    pub fn footprint(&self, height: f32) -> Option<[f32; 4]> {
+    /// Where on the horizontal plane at `height` [`Self::light_at`] may find shadow, as four
+    /// half-planes `a·x + b·y ≥ c` (a quadrilateral around what was drawn; all four true
+    /// everywhere where that region reaches the horizon); None where nothing was drawn.
+    pub fn footprint(&self, height: f32) -> Option<HalfPlanes> {
         let m = &self.map;
         if m.drawn[0] >= m.drawn[1] {
-            return Some([f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY]);
+            return None;
         }
         // The plane's points (x, y, 1) to the map's (x, y, 1), up to scale, and back.
         let lifted = Point3::new(0.0, 0.0, height + self.bias).to_homogeneous();
         let rows = |r: usize| Vector3::new(self.to_map[(r, 0)], self.to_map[(r, 1)], (self.to_map.row(r) * lifted)[0]);
         let plane_to_map = Matrix3::from_rows(&[rows(0).transpose(), rows(1).transpose(), if self.perspective { rows(2).transpose() } else { Vector3::z().transpose() }]);
-        let back = plane_to_map.cast::<f64>().try_inverse()?;
-        // The texels a lookup can read, and half a texel more.
+        let Some(back) = plane_to_map.cast::<f64>().try_inverse() else { return Some(EVERYWHERE) };
+        // The texels a lookup can read, and half a texel more, corner after corner.
         let [x0, x1, y0, y1] = m.drawn.map(|v| v as f64);
-        let mut b = [f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY];
-        for (x, y) in [(x0 - 2.0, y0 - 2.0), (x1 + 2.0, y0 - 2.0), (x0 - 2.0, y1 + 2.0), (x1 + 2.0, y1 + 2.0)] {
+        let mut corners = [[0.0; 2]; 4];
+        for (corner, (x, y)) in corners.iter_mut().zip([(x0 - 2.0, y0 - 2.0), (x1 + 2.0, y0 - 2.0), (x1 + 2.0, y1 + 2.0), (x0 - 2.0, y1 + 2.0)]) {
             let p = back * Vector3::new(x, y, 1.0);
-            let (px, py) = ((p.x / p.z) as f32, (p.y / p.z) as f32);
+            *corner = [p.x / p.z, p.y / p.z];
             // A corner whose ray meets the plane behind the light: the region reaches the horizon.
-            if !(px.is_finite() && py.is_finite()) || self.project(&Point3::new(px, py, height + self.bias))[2] <= 0.0 {
-                return None;
+            if !corner.iter().all(|c| c.is_finite()) || self.project(&Point3::new(corner[0] as f32, corner[1] as f32, height + self.bias))[2] <= 0.0 {
+                return Some(EVERYWHERE);
             }
-            b = [b[0].min(px), b[1].max(px), b[2].min(py), b[3].max(py)];
         }
-        Some(b)
+        // The map's rectangle, its corners all in front of the light, comes back as a convex
+        // quadrilateral, turning one way or the other: each edge's inward normal by that turn.
+        let turn = (0..4).map(|i| cross(corners[i], corners[(i + 1) % 4])).sum::<f64>().signum();
+        Some(std::array::from_fn(|i| {
+            let (p, q) = (corners[i], corners[(i + 1) % 4]);
+            let normal = [(p[1] - q[1]) * turn, (q[0] - p[0]) * turn];
+            [normal[0], normal[1], normal[0] * p[0] + normal[1] * p[1]]
+        }))
     }
+}
+
+/// Four half-planes `a·x + b·y ≥ c`, as `[a, b, c]`.
+pub type HalfPlanes = [[f64; 3]; 4];
+
+/// Half-planes that hold every point.
+const EVERYWHERE: HalfPlanes = [[0.0, 0.0, -1.0]; 4];
+
+fn cross(p: [f64; 2], q: [f64; 2]) -> f64 {
+    p[0] * q[1] - p[1] * q[0]
 }
 
 #[cfg(test)]
@@ -222,15 +239,15 @@ mod tests {
                 assert!((0.2..0.8).contains(&edge), "{edge} at the edge");
             }
             // The floor is lit outside the footprint, and the footprint is not all the floor.
-            let [x0, x1, y0, y1] = s.footprint(0.0).expect("a bounded footprint");
-            assert!(x0 > -1.0 && x1 < 1.0 && y0 > -1.0 && y1 < 1.0, "footprint {:?}", [x0, x1, y0, y1]);
+            let planes = s.footprint(0.0).expect("a footprint");
+            let inside = |x: f32, y: f32| planes.iter().all(|[a, b, c]| a * x as f64 + b * y as f64 >= *c);
+            assert!([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].iter().all(|&(x, y)| !inside(x, y)), "footprint {planes:?}");
             let mut shaded_inside = 0;
             for i in 0..200 {
                 for j in 0..200 {
                     let (x, y) = (-1.0 + i as f32 * 0.01, -1.0 + j as f32 * 0.01);
                     let lit = s.light_at(&Point3::new(x, y, 0.0), &up);
-                    let inside = (x0..=x1).contains(&x) && (y0..=y1).contains(&y);
-                    assert!(inside || lit == 1.0, "{lit} at ({x}, {y}), outside {:?}", [x0, x1, y0, y1]);
+                    assert!(inside(x, y) || lit == 1.0, "{lit} at ({x}, {y}), outside {planes:?}");
                     shaded_inside += (lit < 1.0) as usize;
                 }
             }
