@@ -295,9 +295,9 @@ mod tests {
                 for (map, reaching, planes) in [(&sun, &row.sun, &view.footprints[0]), (&spot, &row.spot, &view.footprints[1])] {
                     let planes = planes.as_ref().expect("a footprint");
                     looked_up += view.inside(planes, y as f32 + 0.5, 96).len();
-                    for x in 0..96 {
-                        let expected = map.light_at(&Point3::new(row.x[x], row.y[x], 0.0), &Vector3::z());
-                        assert_eq!(reaching[x], expected, "pixel ({x}, {y})");
+                    for (x, ((gx, gy), reaching)) in row.x.iter().zip(&row.y).zip(reaching).enumerate() {
+                        let expected = map.light_at(&Point3::new(*gx, *gy, 0.0), &Vector3::z());
+                        assert_eq!(*reaching, expected, "pixel ({x}, {y})");
                         shadowed += (expected < 1.0) as usize;
                         ground += 1;
                     }
