@@ -202,15 +202,17 @@ pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
     let clips = a2v_motion_generator::data::synthetic::generate(a2v_motion_generator::data::synthetic::DEFAULT_SEED);
     let walk = clips.iter().find(|c| c.name.contains("walk")).expect("a synthetic walk").frames.clone();
     let dir = assets_dir()?;
-    let mut out = String::from("| mesh | vertices | load (ms) | ARAP set-up (ms) | factor entries | LBS (ms/frame, median / best) | LBS (Hz, best) | ARAP 2 it. (ms/frame, median / best) | ARAP 2 it. (Hz, best) |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut out = String::from("| mesh | vertices | load (ms) | ARAP set-up (ms) | factor entries | LBS (ms/frame, median / best) | ARAP 1 it. (ms/frame, median / best) | ARAP 1 it. (Hz, best) | ARAP 2 it. (ms/frame, median / best) |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut warm = String::new();
     for resolution in [Resolution::Full, Resolution::NoToes, Resolution::Reduced10, Resolution::Reduced3] {
         let clock = Instant::now();
         let body = Body::load(&dir, resolution)?;
         let load = clock.elapsed().as_secs_f64() * 1e3;
         let poses = rig_poses(&skeleton, &body, &walk)?;
         let clock = Instant::now();
-        let mut arap = Deformer::new(&body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?;
+        let mut one = Deformer::new(&body, Method::Arap { iterations: 1 }, DEFAULT_TARGET_WEIGHT)?;
         let setup = clock.elapsed().as_secs_f64() * 1e3;
+        let mut two = Deformer::new(&body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?;
         let mut lbs = Deformer::new(&body, Method::Lbs, DEFAULT_TARGET_WEIGHT)?;
         // ms per frame in ten blocks of frames/10: (the median block, the best). The best block
         // is what the code costs when the shared machine lets it run.
@@ -229,14 +231,49 @@ pub fn bench(frames: usize, python: Option<&str>) -> Result<String> {
             blocks.sort_by(f64::total_cmp);
             (blocks[5], blocks[0])
         };
-        let ((l, l_best), (a, a_best)) = (per_frame(&mut lbs), per_frame(&mut arap));
-        out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} / {l_best:.3} | {:.0} | {a:.2} / {a_best:.2} | {:.0} |\n", resolution.name(), body.positions.len(), arap.factor_entries().unwrap_or(0), 1e3 / l_best, 1e3 / a_best);
+        let (l, l_best) = per_frame(&mut lbs);
+        let ((a, a_best), (b, b_best)) = (per_frame(&mut one), per_frame(&mut two));
+        out += &format!("| {} | {} | {load:.0} | {setup:.0} | {} | {l:.3} / {l_best:.3} | {a:.2} / {a_best:.2} | {:.0} | {b:.2} / {b_best:.2} |\n", resolution.name(), body.positions.len(), one.factor_entries().unwrap_or(0), 1e3 / a_best);
+        if resolution == Resolution::Full {
+            warm = warm_starts(&body, &poses)?;
+        }
     }
+    out += &warm;
     out += &build_time(&dir)?;
     if let Some(python) = python {
         out += &igl_side_by_side(python, &Body::load(&dir, Resolution::Full)?, &skeleton, &walk)?;
     }
     Ok(out)
+}
+
+/// How near ARAP's optimum each way of starting a frame ends, over the walk: the energy above
+/// that of 30 iterations, summed from the fifth frame on.
+fn warm_starts(body: &Body, poses: &[Pose]) -> Result<String> {
+    use a2v_avatar::arap::Arap;
+    let arap = || Arap::new(&body.positions, &body.triangles, vec![DEFAULT_TARGET_WEIGHT; body.positions.len()]).map_err(anyhow::Error::msg);
+    let (mut from_skinning, mut optimum, judge) = (arap()?, arap()?, arap()?);
+    let mut carried = [Deformer::new(body, Method::Arap { iterations: 1 }, DEFAULT_TARGET_WEIGHT)?, Deformer::new(body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?];
+    let mut excess = [0.0; 3];
+    let mut skinned = Vec::new();
+    for (k, pose) in poses.iter().enumerate() {
+        skin::blend(body, &skin::bone_transforms(body, pose), &mut skinned);
+        let mut before = skinned.clone();
+        from_skinning.deform(&mut before, &skinned, 2);
+        let mut best = skinned.clone();
+        optimum.deform(&mut best, &skinned, 30);
+        let least = judge.energy(&best, &skinned);
+        let energies = [judge.energy(&before, &skinned), judge.energy(carried[0].deform(body, pose), &skinned), judge.energy(carried[1].deform(body, pose), &skinned)];
+        if k >= 4 {
+            excess.iter_mut().zip(energies).for_each(|(sum, e)| *sum += e - least);
+        }
+    }
+    Ok(format!(
+        "\nFull body, the walk's {} frames: ARAP's energy above the optimum's (30 iterations), summed from the fifth frame on: each frame from its skinning, 2 iterations {:.4}; from the last frame's correction, 1 iteration {:.4}, 2 iterations {:.4}\n",
+        poses.len(),
+        excess[0],
+        excess[1],
+        excess[2]
+    ))
 }
 
 /// Photo → avatar on the bundled synthetic photo (assets/avatar/person.png), split by stage.

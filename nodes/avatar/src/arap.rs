@@ -144,9 +144,12 @@ fn cotangent_weights(p: &[Vector3<f64>], triangles: &[[u32; 3]]) -> Result<Vec<W
             *sums.entry((a.min(b), a.max(b))).or_default() += 0.5 * cot;
         }
     }
-    let mean = sums.values().map(|w| w.abs()).sum::<f64>() / sums.len().max(1) as f64;
-    let mut weights: Vec<_> = sums.into_iter().map(|(e, w)| (e, w.max(1e-3 * mean))).collect();
+    // Summed in edge order, not the map's (which changes from run to run), so that the same
+    // mesh gets the same weights to the last bit.
+    let mut weights: Vec<_> = sums.into_iter().collect();
     weights.sort_unstable_by_key(|e| e.0);
+    let mean = weights.iter().map(|(_, w)| w.abs()).sum::<f64>() / weights.len().max(1) as f64;
+    weights.iter_mut().for_each(|(_, w)| *w = w.max(1e-3 * mean));
     Ok(weights)
 }
 

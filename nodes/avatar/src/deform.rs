@@ -33,6 +33,8 @@ pub struct Deformer {
     pub method: Method,
     arap: Option<Arap>,
     skinned: Vec<Vector3<f64>>,
+    /// The last frame's skinned and deformed bodies: what ARAP added to the skinning.
+    last_skinned: Vec<Vector3<f64>>,
     deformed: Vec<Vector3<f64>>,
 }
 
@@ -46,7 +48,7 @@ impl Deformer {
                 Some(Arap::new(&body.positions, &body.triangles, vec![target_weight; body.positions.len()]).map_err(anyhow::Error::msg).context("cannot set up ARAP for this mesh")?)
             }
         };
-        Ok(Deformer { method, arap, skinned: Vec::new(), deformed: Vec::new() })
+        Ok(Deformer { method, arap, skinned: Vec::new(), last_skinned: Vec::new(), deformed: Vec::new() })
     }
 
     /// Entries of ARAP's Cholesky factor, if it has one.
@@ -54,12 +56,21 @@ impl Deformer {
         self.arap.as_ref().map(Arap::factor_entries)
     }
 
-    /// The body's vertices in `pose`.
+    /// The body's vertices in `pose`. ARAP starts from this pose's skinning plus what it added
+    /// to the last one's: consecutive frames need nearly the same correction, so one iteration
+    /// from there ends nearer the optimum than two from the skinned body (docs/BENCHMARKS.md).
     pub fn deform(&mut self, body: &Body, pose: &Pose) -> &[Vector3<f64>] {
+        std::mem::swap(&mut self.skinned, &mut self.last_skinned);
         skin::blend(body, &skin::bone_transforms(body, pose), &mut self.skinned);
         match (&mut self.arap, self.method) {
             (Some(arap), Method::Arap { iterations }) => {
-                self.deformed.clone_from(&self.skinned);
+                if self.deformed.len() == self.skinned.len() && self.last_skinned.len() == self.skinned.len() {
+                    for ((x, now), last) in self.deformed.iter_mut().zip(&self.skinned).zip(&self.last_skinned) {
+                        *x += now - last;
+                    }
+                } else {
+                    self.deformed.clone_from(&self.skinned);
+                }
                 arap.deform(&mut self.deformed, &self.skinned, iterations);
                 &self.deformed
             }

@@ -24,7 +24,7 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("avatar", "bundled", "bundled (the shipped avatar), template (the untextured MakeHuman body at `resolution`), a .glb from `a2v avatar build`, or a photo to build one from at start-up"),
         ParamSpec::new("resolution", "full", "the template's mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc"),
         ParamSpec::new("deformation", "arap", "arap (as rigid as possible towards the skinned body) or lbs (linear blend skinning)"),
-        ParamSpec::new("arap_iterations", 2i64, "ARAP local/global iterations per frame"),
+        ParamSpec::new("arap_iterations", 1i64, "ARAP local/global iterations per frame, from the last frame's correction"),
         ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
         ParamSpec::new("frame_prefix", "", "the skeleton's tf frame prefix (its generator's frame_prefix), to find its root on /tf"),
         ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second of the stream at most (0: none); each carries the whole mesh"),

@@ -129,3 +129,45 @@ fn arap_distorts_bent_elbows_and_knees_less_than_skinning() {
         assert!(arap_volume < lbs_volume, "{bend} rad, volume: ARAP {arap_volume} vs LBS {lbs_volume}");
     }
 }
+
+/// The deformer starts each frame's ARAP from the last frame's correction carried along the
+/// skinning: over elbows and knees swinging, one iteration a frame ends nearer the optimum than
+/// two from the skinned body (as each frame started before), and the first frame is that.
+#[test]
+fn arap_from_the_last_frames_correction_needs_one_iteration_where_skinning_needed_two() {
+    use a2v_avatar::arap::Arap;
+    let body = body(Resolution::Reduced10);
+    let urdf = skeleton_urdf();
+    let retarget = Retarget::new(&body, urdf.clone()).unwrap();
+    let names: Vec<String> = ["left_wrist_x", "right_wrist_x", "left_ankle_x", "right_ankle_x", "left_hip_y"].map(String::from).to_vec();
+    let arap = || Arap::new(&body.positions, &body.triangles, vec![DEFAULT_TARGET_WEIGHT; body.positions.len()]).unwrap();
+    let (mut from_skinning, mut optimum, judge) = (arap(), arap(), arap());
+    let mut carried = Deformer::new(&body, Method::Arap { iterations: 1 }, DEFAULT_TARGET_WEIGHT).unwrap();
+    let mut excess = [0.0; 2];
+    for frame in 0..40 {
+        let phase = frame as f64 * 0.15;
+        let values = [-0.8 - 0.6 * phase.sin(), -0.8 + 0.6 * phase.sin(), 0.9 + 0.7 * phase.cos(), 0.9 - 0.7 * phase.cos(), 0.5 * phase.sin()];
+        let pose = retarget.pose(&body, &check_joint_state(&urdf, &names, &values).unwrap(), &Isometry3::identity());
+        let mut skinned = Vec::new();
+        a2v_avatar::skin::blend(&body, &bone_transforms(&body, &pose), &mut skinned);
+        let mut before = skinned.clone();
+        from_skinning.deform(&mut before, &skinned, 2);
+        let mut best = skinned.clone();
+        optimum.deform(&mut best, &skinned, 30);
+        let now = carried.deform(&body, &pose);
+        if frame == 0 {
+            let mut one = skinned.clone();
+            arap().deform(&mut one, &skinned, 1);
+            let off = now.iter().zip(&one).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+            assert!(now.len() == one.len() && off == 0.0, "the first frame starts from the skinned body: off by {off} m");
+        }
+        // From the fifth frame on, each start's energy above the optimum's.
+        if frame >= 5 {
+            let least = judge.energy(&best, &skinned);
+            excess[0] += judge.energy(&before, &skinned) - least;
+            excess[1] += judge.energy(now, &skinned) - least;
+        }
+    }
+    eprintln!("energy above the optimum over 35 frames: 2 iterations from the skinned body {:.4e}, 1 from the last frame's correction {:.4e}", excess[0], excess[1]);
+    assert!(excess[1] > 0.0 && excess[1] < 0.5 * excess[0], "{excess:?}");
+}
