@@ -125,27 +125,29 @@ impl Visibility {
         let Some(s) = Setup::new(t, cull, self.width, self.height) else { return };
         let [x0, x1, y0, y1] = s.bounds;
         grow(&mut self.drawn, s.bounds);
-        // A pixel's four samples are the four lanes of a vector.
+        // A pixel's four samples are the four lanes of a vector, stepped pixel by pixel
+        // along a row (a small triangle's rows are a few pixels long, so the sums stay exact
+        // to a few ulps).
         let offsets = s.edges.map(|e| f32x4::new(e.spread(SAMPLES)));
         let depth_offsets = f32x4::new(s.depth.spread(SAMPLES));
+        let steps = s.edges.map(|e| f32x4::splat(e.dx));
+        let depth_step = f32x4::splat(s.depth.dx);
         let id = f32x4::splat(f32::from_bits(id));
         for y in y0..y1 {
             let fy = (y - y0) as f32;
-            let rows = s.edges.map(|e| e.row(fy));
-            let depth_row = s.depth.row(fy);
+            let [mut e0, mut e1, mut e2] = [0, 1, 2].map(|k| f32x4::splat(s.edges[k].row(fy)) + offsets[k]);
+            let mut z = f32x4::splat(s.depth.row(fy)) + depth_offsets;
             let span = (y * self.width + x0) * 4..(y * self.width + x1) * 4;
             let pixels = self.inverse_depth[span.clone()].chunks_exact_mut(4).zip(self.id[span].chunks_exact_mut(4));
-            for (i, (depth, ids)) in pixels.enumerate() {
-                let fx = i as f32;
-                let edge = |k: usize| f32x4::splat(rows[k] + s.edges[k].dx * fx) + offsets[k];
-                let inside = edge(0).simd_ge(f32x4::ZERO) & edge(1).simd_ge(f32x4::ZERO) & edge(2).simd_ge(f32x4::ZERO);
-                let z = f32x4::splat(depth_row + s.depth.dx * fx) + depth_offsets;
+            for (depth, ids) in pixels {
+                let inside = e0.simd_ge(f32x4::ZERO) & e1.simd_ge(f32x4::ZERO) & e2.simd_ge(f32x4::ZERO);
                 let (depth, ids): (&mut [f32; 4], &mut [u32; 4]) = (depth.try_into().expect("4 samples"), ids.try_into().expect("4 samples"));
                 let nearest = f32x4::new(*depth);
                 let nearer = inside & z.simd_gt(nearest);
                 *depth = nearer.bitselect(z, nearest).to_array();
                 // The ids go through the float lanes as bits.
                 *ids = nearer.bitselect(id, f32x4::new(ids.map(f32::from_bits))).to_array().map(f32::to_bits);
+                (e0, e1, e2, z) = (e0 + steps[0], e1 + steps[1], e2 + steps[2], z + depth_step);
             }
         }
     }
