@@ -218,18 +218,19 @@ impl DepthMap {
         // box are outside its edges too.
         let (from, to) = (x0 & !3, x1.next_multiple_of(4));
         let start = f32x4::new([0.5, 1.5, 2.5, 3.5]) + f32x4::splat(from as f32 - x0 as f32);
-        let (dx, depth_dx) = (s.edges.map(|e| f32x4::splat(e.dx)), f32x4::splat(s.depth.dx));
+        // Stepped four texels at a time along a row, as in [`Visibility::triangle`].
+        let (steps, depth_step) = (s.edges.map(|e| f32x4::splat(4.0 * e.dx)), f32x4::splat(4.0 * s.depth.dx));
+        let (starts, depth_start) = (s.edges.map(|e| f32x4::splat(e.dx) * start), f32x4::splat(s.depth.dx) * start);
         for y in y0..y1 {
             let fy = (y - y0) as f32 + 0.5;
-            let rows = s.edges.map(|e| f32x4::splat(e.row(fy)));
-            let depth_row = f32x4::splat(s.depth.row(fy));
-            for (i, texels) in self.nearness[y * self.size + from..y * self.size + to].chunks_exact_mut(4).enumerate() {
-                let fx = start + f32x4::splat(4.0 * i as f32);
-                let inside = (rows[0] + dx[0] * fx).simd_ge(f32x4::ZERO) & (rows[1] + dx[1] * fx).simd_ge(f32x4::ZERO) & (rows[2] + dx[2] * fx).simd_ge(f32x4::ZERO);
-                let near = depth_row + depth_dx * fx;
+            let [mut e0, mut e1, mut e2] = [0, 1, 2].map(|k| f32x4::splat(s.edges[k].row(fy)) + starts[k]);
+            let mut near = f32x4::splat(s.depth.row(fy)) + depth_start;
+            for texels in self.nearness[y * self.size + from..y * self.size + to].chunks_exact_mut(4) {
+                let inside = e0.simd_ge(f32x4::ZERO) & e1.simd_ge(f32x4::ZERO) & e2.simd_ge(f32x4::ZERO);
                 let texels: &mut [f32; 4] = texels.try_into().expect("4 texels");
                 let old = f32x4::new(*texels);
                 *texels = (inside & near.simd_gt(old)).bitselect(near, old).to_array();
+                (e0, e1, e2, near) = (e0 + steps[0], e1 + steps[1], e2 + steps[2], near + depth_step);
             }
         }
     }
