@@ -33,7 +33,7 @@ pub struct Deformer {
     pub method: Method,
     arap: Option<Arap>,
     skinned: Vec<Vector3<f64>>,
-    /// The last frame's skinned and deformed bodies: what ARAP added to the skinning.
+    /// The last frame's skinned body: `deformed` less this is what ARAP added to it.
     last_skinned: Vec<Vector3<f64>>,
     deformed: Vec<Vector3<f64>>,
 }
