@@ -20,6 +20,7 @@ launch:
 - arg: {name: length, default: "60", description: "frames per action (20 per second)"}
 - arg: {name: seed, default: "0", description: "seed of the first clip"}
 - arg: {name: size, default: "512", description: "width and height of each view, in pixels"}
+- arg: {name: cameras, default: "", description: "a YAML cameras file for the renderer (empty: the paper's four views at size)"}
 - arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
 - arg: {name: video, default: auto, description: "videos: mp4 (through ffmpeg), gif, or auto (mp4 where ffmpeg runs, else gif)"}
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
@@ -47,6 +48,9 @@ launch:
 - node:
     pkg: a2v
     exec: avatar
+    # A node that fails stops the graph, its error the launch's (the generator would otherwise
+    # wait for the images of each frame in turn).
+    on_exit: shutdown
     param:
     - {name: avatar, value: $(var avatar)}
     - {name: marker_rate, value: $(var marker_rate)}
@@ -56,8 +60,10 @@ launch:
 - node:
     pkg: a2v
     exec: renderer
+    on_exit: shutdown
     param:
     - {name: size, value: $(var size)}
+    - {name: cameras, value: $(var cameras)}
     - {name: compression, value: $(var compression)}
     - {name: video, value: $(var video)}
     # Paced, it is never sent more than it can draw: draw each mesh.
@@ -70,6 +76,7 @@ launch:
     pkg: a2v
     exec: recorder
     name: recorder
+    on_exit: shutdown
     param:
     - {name: output, value: $(var out)/bag}
     - {name: topics, value: []}

@@ -203,6 +203,21 @@ fn demo_graph_in_real_time_records_every_joint_state_and_mesh() {
     assert!(!drawn.is_empty() && drawn.iter().all(|s| stamps.contains(s)), "images stamped like meshes: {drawn:?}");
 }
 
+/// A node that fails stops the demo graph, its error the launch's: without that, the generator
+/// went on waiting five seconds for each frame's images from a renderer that had gone.
+#[test]
+fn demo_graph_stops_when_a_node_fails() {
+    let n = 12;
+    let out = scratch_dir("demo_fails");
+    let args = [format!("out:={}", out.display()), format!("length:={n}"), "size:=96".into(), "avatar:=template".into(), "marker_rate:=0".into(), "video:=gif".into(), "cameras:=/nonexistent/cameras.yaml".into()];
+    let run = a2v(67).args(["--threads", "1", "launch"]).arg(repo("launch_configs/demo.launch.yaml")).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && stderr.contains("node /renderer") && stderr.contains("/nonexistent/cameras.yaml"), "{stderr}");
+    // The recorder closed its bag on the way out, before the clips were through.
+    let joints = values_on(&read_with_peers(&out.join("bag")), "/joint_states");
+    assert!(joints.len() < 2 * n, "{} joint states: the graph ran on", joints.len());
+}
+
 #[test]
 fn demo_graph_as_processes_records_every_frame_too() {
     let n = 8;

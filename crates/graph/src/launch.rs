@@ -277,7 +277,7 @@ pub async fn run_in_process(discovery: &crate::Discovery, kinds: &[NodeKind], no
                     eprintln!("[ERROR] [launch]: node {name} failed: {e:#}");
                 }
                 if !launched.respawn || shutdown.is_triggered() {
-                    if launched.shutdown_on_exit {
+                    if launched.shutdown_on_exit && !shutdown.is_triggered() {
                         eprintln!("[INFO] [launch]: {name} ended; shutting the launch down (on_exit: shutdown)");
                         shutdown.trigger();
                     }
