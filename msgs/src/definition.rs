@@ -98,7 +98,7 @@ fn dependencies(text: &str, package: &str) -> BTreeSet<String> {
         .collect()
 }
 
-fn canonical_name(type_name: &str) -> Option<String> {
+pub(crate) fn canonical_name(type_name: &str) -> Option<String> {
     match type_name.split('/').collect::<Vec<_>>()[..] {
         [pkg, "msg", name] | [pkg, name] => Some(format!("{pkg}/msg/{name}")),
         _ => None,

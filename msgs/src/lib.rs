@@ -3,13 +3,15 @@
 //! Every message type is a plain serde struct whose field order is the CDR order of its ROS 2
 //! (Jazzy) definition, so `cdr-encoding` (the serializer RustDDS and ros2-client use) writes
 //! exactly what rclcpp writes. Each type also knows its ROS name and, through [`definition`],
-//! the full ros2msg text that rosbag2 stores as the MCAP schema.
+//! the full ros2msg text that rosbag2 stores as the MCAP schema, and its RIHS01 type hash.
 
 mod cdr;
 pub mod definition;
+mod type_hash;
 mod types;
 
 pub use cdr::{from_cdr, to_cdr, CdrError, CDR_LE_HEADER};
+pub use type_hash::type_hash;
 pub use types::*;
 
 use serde::{de::DeserializeOwned, Serialize};

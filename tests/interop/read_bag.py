@@ -5,6 +5,8 @@
 - mcap: mcap.reader with mcap_ros2's decoder, which builds its decoders from the ros2msg
   schemas stored in the file, and checks the header profile and the summary statistics.
 
+Each topic's type hash (metadata.yaml, MCAP channel) must be rosbags' RIHS01 of its type.
+
 Both must agree on every message; then prints JSON lines {topic, type, log_time, value}."""
 import json
 import pathlib
@@ -33,6 +35,9 @@ bag = pathlib.Path(sys.argv[1])
 store = typestore()
 from_rosbags = []
 with Reader(bag) as reader:
+    for conn in reader.connections:
+        expected = store.hash_rihs01(conn.msgtype)
+        assert conn.digest == expected, f'{conn.topic}: metadata.yaml type_description_hash {conn.digest!r}, expected {expected}'
     for conn, timestamp, raw in reader.messages():
         from_rosbags.append((conn.topic, conn.msgtype, timestamp, plain(store.deserialize_cdr(raw, conn.msgtype))))
 
@@ -47,6 +52,8 @@ for path in sorted(bag.glob('*.mcap')):
         count = 0
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
+            hashed = channel.metadata.get('topic_type_hash')
+            assert hashed == store.hash_rihs01(schema.name), f'{channel.topic}: topic_type_hash {hashed!r}'
             from_mcap.append((channel.topic, schema.name, message.log_time, plain_mcap(decoded)))
             count += 1
         assert summary.statistics.message_count == count, f'{path}: statistics say {summary.statistics.message_count}, file holds {count}'

@@ -121,7 +121,8 @@ impl BagWriter {
             type_name: type_name.to_owned(),
             serialization_format: "cdr".into(),
             offered_qos_profiles: qos,
-            type_description_hash: String::new(),
+            // (Empty for a type we have no definition of, as for a type rosbag2 cannot find.)
+            type_description_hash: a2v_msgs::type_hash(type_name).unwrap_or_default(),
         };
         if let Some(file) = self.current.as_mut() {
             file.add_topic(&topic_metadata)?;
