@@ -12,6 +12,9 @@ launch:
 - node:
     pkg: a2v
     exec: motion_generator
+    # A node that fails (an unknown action or avatar) stops the graph at once, its error the
+    # launch's, rather than leaving the recorder to the end of its duration.
+    on_exit: shutdown
     param:
     - {name: action, value: $(var action)}
     - {name: seed, value: $(var seed)}
@@ -19,6 +22,7 @@ launch:
 - node:
     pkg: a2v
     exec: avatar
+    on_exit: shutdown
     param:
     - {name: avatar, value: $(var avatar)}
     - {name: resolution, value: $(var resolution)}
