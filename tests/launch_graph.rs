@@ -15,8 +15,13 @@ fn repo(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
+/// A bag our recorder wrote, read by rosbags and mcap (which check its type hashes too).
 fn read_with_peers(bag: &Path) -> Vec<serde_json::Value> {
-    let out = std::process::Command::new(python()).arg(interop_script("read_bag.py")).arg(bag).output().unwrap();
+    read_bag(bag, &[])
+}
+
+fn read_bag(bag: &Path, options: &[&str]) -> Vec<serde_json::Value> {
+    let out = std::process::Command::new(python()).arg(interop_script("read_bag.py")).arg(bag).args(options).output().unwrap();
     assert!(out.status.success(), "rosbags/mcap could not read {}: {}", bag.display(), String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
@@ -37,7 +42,8 @@ fn replay_records_the_sample_bag(domain: u16, extra: &[&str]) {
         .output()
         .unwrap();
     assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
-    let sample = read_with_peers(&repo("bags/sample_walk"));
+    // (Written by rosbags, which leaves the type hashes out.)
+    let sample = read_bag(&repo("bags/sample_walk"), &["--no-type-hashes"]);
     let recorded = read_with_peers(&out_bag);
     for topic in ["/joint_states", "/tf"] {
         let expected = values_on(&sample, topic);

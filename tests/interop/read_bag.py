@@ -5,7 +5,9 @@
 - mcap: mcap.reader with mcap_ros2's decoder, which builds its decoders from the ros2msg
   schemas stored in the file, and checks the header profile and the summary statistics.
 
-Each topic's type hash (metadata.yaml, MCAP channel) must be rosbags' RIHS01 of its type.
+Each topic's type hash (metadata.yaml, MCAP channel) must be rosbags' RIHS01 of its type, as our
+recorder writes it; `--no-type-hashes` skips that for bags without them (rosbags' writer leaves
+them out).
 
 Both must agree on every message; then prints JSON lines {topic, type, log_time, value}."""
 import json
@@ -32,10 +34,11 @@ def plain_mcap(o):
 
 
 bag = pathlib.Path(sys.argv[1])
+check_hashes = '--no-type-hashes' not in sys.argv[2:]
 store = typestore()
 from_rosbags = []
 with Reader(bag) as reader:
-    for conn in reader.connections:
+    for conn in reader.connections if check_hashes else []:
         expected = store.hash_rihs01(conn.msgtype)
         assert conn.digest == expected, f'{conn.topic}: metadata.yaml type_description_hash {conn.digest!r}, expected {expected}'
     for conn, timestamp, raw in reader.messages():
@@ -53,7 +56,7 @@ for path in sorted(bag.glob('*.mcap')):
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
             hashed = channel.metadata.get('topic_type_hash')
-            assert hashed == store.hash_rihs01(schema.name), f'{channel.topic}: topic_type_hash {hashed!r}'
+            assert not check_hashes or hashed == store.hash_rihs01(schema.name), f'{channel.topic}: topic_type_hash {hashed!r}'
             from_mcap.append((channel.topic, schema.name, message.log_time, plain_mcap(decoded)))
             count += 1
         assert summary.statistics.message_count == count, f'{path}: statistics say {summary.statistics.message_count}, file holds {count}'
