@@ -6,7 +6,7 @@
   schemas stored in the file, and checks the header profile and the summary statistics.
 
 Each topic's type hash (metadata.yaml, MCAP channel) must be rosbags' RIHS01 of its type, as our
-recorder writes it; `--no-type-hashes` skips that for bags without them (rosbags' writer leaves
+recorder writes it (empty for a type recorded without a definition, as rosbag2 leaves it); `--no-type-hashes` skips that for bags without them (rosbags' writer leaves
 them out).
 
 Both must agree on every message; then prints JSON lines {topic, type, log_time, value}."""
@@ -38,9 +38,7 @@ check_hashes = '--no-type-hashes' not in sys.argv[2:]
 store = typestore()
 from_rosbags = []
 with Reader(bag) as reader:
-    for conn in reader.connections if check_hashes else []:
-        expected = store.hash_rihs01(conn.msgtype)
-        assert conn.digest == expected, f'{conn.topic}: metadata.yaml type_description_hash {conn.digest!r}, expected {expected}'
+    digests = {conn.topic: conn.digest for conn in reader.connections}
     for conn, timestamp, raw in reader.messages():
         from_rosbags.append((conn.topic, conn.msgtype, timestamp, plain(store.deserialize_cdr(raw, conn.msgtype))))
 
@@ -52,11 +50,16 @@ for path in sorted(bag.glob('*.mcap')):
         assert header.profile == 'ros2', f'{path}: profile {header.profile!r}, expected ros2'
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None, f'{path}: no summary statistics'
+        for channel in summary.channels.values() if check_hashes else []:
+            schema = summary.schemas[channel.schema_id]
+            # A type recorded without a definition (an empty schema) has no hash, as in rosbag2.
+            expected = store.hash_rihs01(schema.name) if schema.data else ''
+            hashed = channel.metadata.get('topic_type_hash')
+            assert hashed == expected, f'{channel.topic}: topic_type_hash {hashed!r}, expected {expected!r}'
+            assert digests[channel.topic] == expected, f'{channel.topic}: metadata.yaml type_description_hash {digests[channel.topic]!r}, expected {expected!r}'
         count = 0
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             assert schema.encoding == 'ros2msg' and channel.message_encoding == 'cdr'
-            hashed = channel.metadata.get('topic_type_hash')
-            assert not check_hashes or hashed == store.hash_rihs01(schema.name), f'{channel.topic}: topic_type_hash {hashed!r}'
             from_mcap.append((channel.topic, schema.name, message.log_time, plain_mcap(decoded)))
             count += 1
         assert summary.statistics.message_count == count, f'{path}: statistics say {summary.statistics.message_count}, file holds {count}'
