@@ -6,8 +6,8 @@
   schemas stored in the file, and checks the header profile and the summary statistics.
 
 Each topic's type hash (metadata.yaml, MCAP channel) must be rosbags' RIHS01 of its type, as our
-recorder writes it (empty for a type recorded without a definition, as rosbag2 leaves it); `--no-type-hashes` skips that for bags without them (rosbags' writer leaves
-them out).
+recorder writes it (empty for a type recorded without a definition, as rosbag2 leaves it);
+`--no-type-hashes` skips that for bags without them (rosbags' writer leaves them out).
 
 Both must agree on every message; then prints JSON lines {topic, type, log_time, value}."""
 import json
