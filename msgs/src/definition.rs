@@ -5,6 +5,8 @@
 
 use std::collections::{BTreeSet, HashSet};
 
+use crate::type_hash::primitive_id;
+
 /// `.msg` text of every type this crate knows, keyed by `pkg/msg/Type`.
 const MSG_FILES: &[(&str, &str)] = &[
     ("action2video_msgs/msg/ActionCommand", include_str!("../action2video_msgs/msg/ActionCommand.msg")),
@@ -37,11 +39,6 @@ const MSG_FILES: &[(&str, &str)] = &[
     ("visualization_msgs/msg/MarkerArray", include_str!("../ros2msg/visualization_msgs/msg/MarkerArray.msg")),
     ("visualization_msgs/msg/MeshFile", include_str!("../ros2msg/visualization_msgs/msg/MeshFile.msg")),
     ("visualization_msgs/msg/UVCoordinate", include_str!("../ros2msg/visualization_msgs/msg/UVCoordinate.msg")),
-];
-
-const PRIMITIVES: &[&str] = &[
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-    "uint32", "int64", "uint64", "string", "wstring",
 ];
 
 /// The `.msg` text of one type (`pkg/msg/Type` or `pkg/Type`).
@@ -91,7 +88,7 @@ fn dependencies(text: &str, package: &str) -> BTreeSet<String> {
                 None => rest,
             };
             let is_field = !word.is_empty() && rest.starts_with(|c: char| c.is_whitespace());
-            (is_field && !PRIMITIVES.contains(&word)).then(|| {
+            (is_field && primitive_id(word).is_none()).then(|| {
                 if word.contains('/') { word.to_owned() } else { format!("{package}/{word}") }
             })
         })

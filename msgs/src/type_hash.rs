@@ -60,7 +60,7 @@ const SEQUENCE: u32 = 144;
 /// type_description_interfaces/FieldType's ids of the .msg primitives. A .msg `char` is IDL
 /// `uint8` (rosidl_adapter), so it hashes as one; `byte` is `octet`, FIELD_TYPE_BYTE. (No type
 /// of ours has a `char` or `byte` field, so the test against rosbags does not reach these two.)
-fn primitive_id(name: &str) -> Option<u32> {
+pub(crate) fn primitive_id(name: &str) -> Option<u32> {
     Some(match name {
         "int8" => 2,
         "uint8" | "char" => UINT8,
