@@ -24,6 +24,7 @@ launch:
 - arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
 - arg: {name: video, default: auto, description: "videos: mp4 (through ffmpeg), gif, or auto (mp4 where ffmpeg runs, else gif)"}
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
+- arg: {name: bag_compression, default: none, description: "the bag's chunks: none (as ros2 bag record), zstd (a sixth the size, a tenth of the graph's CPU at 30 Hz) or lz4"}
 - arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
 - arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
 - arg: {name: every_mesh, default: "true", description: "the renderer draws every mesh in order (paced); false: the newest, as in real time"}
@@ -80,3 +81,4 @@ launch:
     param:
     - {name: output, value: $(var out)/bag}
     - {name: topics, value: []}
+    - {name: compression, value: $(var bag_compression)}

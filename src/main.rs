@@ -145,7 +145,8 @@ enum BagCommand {
         /// Bag folder to create (default: rosbag2_<unix time>).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        #[arg(long, default_value = "zstd")]
+        /// Chunk compression: none (as `ros2 bag record`), zstd or lz4.
+        #[arg(long, default_value = "none")]
         compression: ChunkCompression,
         /// zstd's level, -7 (fastest) to 22 (0: the library's default, 3), or lz4's, 0 to 12.
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]

@@ -79,7 +79,8 @@ async fn recording_killed_with_sigkill_reads_after_reindex() {
     let mut recorder = a2v(domain)
         .args(["bag", "record", "-o"])
         .arg(&bag)
-        .args(["/joint_states", "/tf", "/camera/front/image_raw"])
+        // zstd here, lz4 above, none (the default) in the graph tests: each read by the peers.
+        .args(["/joint_states", "/tf", "/camera/front/image_raw", "--compression", "zstd"])
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();

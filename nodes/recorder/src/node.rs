@@ -15,7 +15,7 @@ pub fn recorder_params() -> Vec<ParamSpec> {
     vec![
         ParamSpec::new("output", "bag", "bag folder to create; must not exist"),
         ParamSpec::new("topics", Vec::<String>::new(), "topics to record; empty records all"),
-        ParamSpec::new("compression", "zstd", "chunk compression: zstd, lz4 or none"),
+        ParamSpec::new("compression", "none", "chunk compression: none (as ros2 bag record), zstd or lz4"),
         ParamSpec::new("compression_level", 1i64, "zstd's level, -7 (fastest) to 22 (0: the library's default, 3), or lz4's, 0 to 12"),
         ParamSpec::new("max_bag_size", 0i64, "split into a new file after this many bytes; 0 never"),
         ParamSpec::new("max_bag_duration", 0.0, "split into a new file after this many seconds; 0 never"),

@@ -66,9 +66,12 @@ pub struct BagOptions {
 }
 
 impl Default for BagOptions {
+    /// Chunks uncompressed, as `ros2 bag record` writes MCAP (rosbag2's storage plugin sets
+    /// `Compression::None`): at 30 Hz, zstd over four 512² image streams took a tenth of the
+    /// demo graph's CPU (docs/BENCHMARKS.md). zstd and lz4 are a parameter away.
     fn default() -> Self {
         BagOptions {
-            compression: ChunkCompression::Zstd,
+            compression: ChunkCompression::None,
             compression_level: 1,
             chunk_size: 4 << 20,
             max_file_size: None,
@@ -323,7 +326,7 @@ mod tests {
         let payload = a2v_msgs::to_cdr(&a2v_msgs::std_msgs::String { data: text.concat() });
         let size = |level: i32| {
             let dir = root.join(format!("level{level}"));
-            let mut bag = BagWriter::create(&dir, BagOptions { compression_level: level, ..BagOptions::default() }).unwrap();
+            let mut bag = BagWriter::create(&dir, BagOptions { compression: ChunkCompression::Zstd, compression_level: level, ..BagOptions::default() }).unwrap();
             bag.add_topic("/text", "std_msgs/msg/String", vec![]).unwrap();
             for i in 0..4 {
                 bag.write("/text", i, 0, &payload).unwrap();
