@@ -3,6 +3,7 @@
 //! launcher that runs a graph of nodes from a ROS 2 YAML launch file.
 
 pub mod args;
+pub mod background;
 pub mod discovery;
 pub mod in_process;
 pub mod launch;

@@ -95,6 +95,7 @@ impl Mp4 {
                 .stderr(Stdio::piped())
                 .spawn()
                 .with_context(|| format!("cannot start {} for {}", self.program, self.path.display()))?;
+            a2v_graph::background::lower_process(child.id());
             let stdin = child.stdin.take().expect("a piped stdin");
             self.encoder = Some((child, stdin, size));
         }

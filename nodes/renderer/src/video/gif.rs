@@ -181,7 +181,9 @@ impl Gif {
         let (send, receive) = mpsc::sync_channel::<RgbImage>(8);
         let centiseconds = (100.0 / fps.clamp(1.0, 100.0)).round() as u16;
         let shown = path.display().to_string();
-        let encoder = std::thread::spawn(move || -> Result<usize> {
+        let name = format!("gif {}", path.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default());
+        // (A GIF that falls 8 frames behind holds the renderer back: its queue is bounded.)
+        let encoder = a2v_graph::background::spawn(&name, move || -> Result<usize> {
             let (mut file, mut encoder, mut count) = (Some(BufWriter::new(file)), None::<Encoder>, 0);
             for image in receive {
                 let encoder = match &mut encoder {
@@ -192,7 +194,8 @@ impl Gif {
                 count += 1;
             }
             Ok(count)
-        });
+        })
+        .with_context(|| format!("cannot start the encoder of {}", path.display()))?;
         Ok(Gif { path: path.to_owned(), frames: Some(send), encoder: Some(encoder) })
     }
 
