@@ -67,6 +67,8 @@ launch:
     - {name: cameras, value: $(var cameras)}
     - {name: compression, value: $(var compression)}
     - {name: video, value: $(var video)}
+    # The videos play at the rate the motion is streamed.
+    - {name: video_fps, value: $(var rate)}
     # Paced, it is never sent more than it can draw: draw each mesh.
     - {name: every_mesh, value: $(var every_mesh)}
     # The recorder, so that the bag holds every frame's images.

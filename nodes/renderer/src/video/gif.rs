@@ -72,7 +72,10 @@ impl Palette {
 struct Encoder {
     gif: ::gif::Encoder<BufWriter<File>>,
     size: (u16, u16),
-    centiseconds: u16,
+    fps: f64,
+    /// Frames written so far: a frame's delay runs to the next frame's time in whole
+    /// centiseconds, so that the GIF plays at `fps` on average (30 fps: 3, 4, 3 cs, ...).
+    written: u64,
     palette: Option<Palette>,
     lzw: Lzw,
     /// The indices of the frame on screen, of this one, and of the rectangle written.
@@ -84,14 +87,14 @@ struct Encoder {
 
 impl Encoder {
     /// The GIF's size is its first frame's.
-    fn new(file: BufWriter<File>, first: &RgbImage, centiseconds: u16) -> Result<Self> {
+    fn new(file: BufWriter<File>, first: &RgbImage, fps: f64) -> Result<Self> {
         let (Ok(width), Ok(height)) = (u16::try_from(first.width()), u16::try_from(first.height())) else {
             bail!("a GIF holds at most 65535 × 65535 pixels, not {}×{}", first.width(), first.height())
         };
         let mut gif = ::gif::Encoder::new(file, width, height, &[])?;
         gif.set_repeat(::gif::Repeat::Infinite)?;
         let buffer = || Vec::with_capacity(width as usize * height as usize);
-        Ok(Encoder { gif, size: (width, height), centiseconds, palette: None, lzw: Lzw::default(), shown: buffer(), indices: buffer(), changed: buffer(), lzw_data: buffer() })
+        Ok(Encoder { gif, size: (width, height), fps, written: 0, palette: None, lzw: Lzw::default(), shown: buffer(), indices: buffer(), changed: buffer(), lzw_data: buffer() })
     }
 
     fn write(&mut self, image: &RgbImage) -> Result<()> {
@@ -131,8 +134,10 @@ impl Encoder {
         }
         self.lzw_data.clear();
         self.lzw.encode(&self.changed, &mut self.lzw_data);
+        let delay = self.delay();
+        let palette = self.palette.as_ref().expect("a palette");
         let frame = ::gif::Frame {
-            delay: self.centiseconds,
+            delay,
             // Kept, so that the next frame's transparent pixels show this one.
             dispose: ::gif::DisposalMethod::Keep,
             transparent: (!fresh).then_some(UNCHANGED),
@@ -145,8 +150,16 @@ impl Encoder {
             ..Default::default()
         };
         self.gif.write_lzw_pre_encoded_frame(&frame)?;
+        self.written += 1;
         std::mem::swap(&mut self.shown, &mut self.indices);
         Ok(())
+    }
+
+    /// The next frame's delay, in centiseconds: from its time to the one after it, each
+    /// rounded to the centisecond.
+    fn delay(&self) -> u16 {
+        let at = |frame: u64| (frame as f64 * 100.0 / self.fps).round();
+        (at(self.written + 1) - at(self.written)) as u16
     }
 }
 
@@ -179,7 +192,7 @@ impl Gif {
     pub fn create(path: &Path, fps: f64) -> Result<Self> {
         let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
         let (send, receive) = mpsc::sync_channel::<RgbImage>(8);
-        let centiseconds = (100.0 / fps.clamp(1.0, 100.0)).round() as u16;
+        let fps = fps.clamp(1.0, 100.0);
         let shown = path.display().to_string();
         let name = format!("gif {}", path.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default());
         // (A GIF that falls 8 frames behind holds the renderer back: its queue is bounded.)
@@ -188,7 +201,7 @@ impl Gif {
             for image in receive {
                 let encoder = match &mut encoder {
                     Some(encoder) => encoder,
-                    None => encoder.insert(Encoder::new(file.take().expect("one file"), &image, centiseconds).with_context(|| format!("cannot write {shown}"))?),
+                    None => encoder.insert(Encoder::new(file.take().expect("one file"), &image, fps).with_context(|| format!("cannot write {shown}"))?),
                 };
                 encoder.write(&image).with_context(|| format!("cannot write {shown}"))?;
                 count += 1;
@@ -223,13 +236,28 @@ mod tests {
     }
 
     fn write(name: &str, images: &[RgbImage]) -> PathBuf {
+        write_at(name, images, 20.0)
+    }
+
+    fn write_at(name: &str, images: &[RgbImage], fps: f64) -> PathBuf {
         let path = std::env::temp_dir().join(format!("a2v-{name}-{}.gif", std::process::id()));
-        let gif = Gif::create(&path, 20.0).unwrap();
+        let gif = Gif::create(&path, fps).unwrap();
         for image in images {
             gif.push(image.clone()).unwrap();
         }
         assert_eq!(gif.finish().unwrap(), images.len());
         path
+    }
+
+    #[test]
+    fn a_gif_plays_at_its_frame_rate_where_centiseconds_do_not_divide_it() {
+        let images: Vec<RgbImage> = (0..60).map(|k| RgbImage::from_pixel(8, 4, image::Rgb([k * 4; 3]))).collect();
+        let path = write_at("gif-30fps", &images, 30.0);
+        let delays: Vec<u32> = decode(&path).iter().map(|f| f.delay().numer_denom_ms()).map(|(n, d)| n / d).collect();
+        std::fs::remove_file(path).unwrap();
+        assert!(delays.iter().all(|&ms| ms == 30 || ms == 40), "{delays:?}");
+        // 60 frames at 30 fps: two seconds, where 3 cs each would play them in 1.8.
+        assert_eq!(delays.iter().sum::<u32>(), 2000);
     }
 
     #[test]
