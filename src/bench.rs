@@ -6,6 +6,7 @@
 //! - `cdr`: CDR encode/decode of a 1024×1024 rgb8 image, bulk and byte by byte.
 //! - `generate`: sampling speed of a trained model, one motion and a large batch.
 //! - `stream`: CPU use of the motion-generator node streaming to a recorder.
+//! - `graph` (`crate::realtime`): the demo graph's CPU use streaming in real time.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};

@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
 mod avatar;
 mod bench;
 mod motion;
+mod realtime;
 mod render;
 
 #[derive(Parser)]
@@ -95,6 +96,20 @@ enum BenchCommand {
         model: PathBuf,
         #[arg(long, default_value_t = 3000)]
         batch: usize,
+    },
+    /// The demo graph streaming in real time: its CPU use while frames stream and the frames it
+    /// draws, beside the time a shadowed set of four 512² views takes (the machine's speed).
+    Graph {
+        #[arg(long, default_value = "launch_configs/demo.launch.yaml")]
+        launch: PathBuf,
+        #[arg(long, default_value_t = 30.0)]
+        rate: f64,
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        #[arg(long, default_value = "out/bench/graph")]
+        out: PathBuf,
+        /// More launch arguments (name:=value), e.g. bag_compression:=zstd.
+        args: Vec<String>,
     },
     /// CPU use of a motion generator node streaming to a recorder.
     Stream {
@@ -271,6 +286,10 @@ async fn run(cli: Cli) -> Result<()> {
             }
             BenchCommand::Generate { model, batch } => {
                 print!("{}", bench::generate(&model, batch)?);
+                Ok(())
+            }
+            BenchCommand::Graph { launch, rate, runs, out, args } => {
+                print!("{}", tokio::task::spawn_blocking(move || realtime::graph(&launch, rate, runs, &out, &args)).await??);
                 Ok(())
             }
             BenchCommand::Stream { rate, seconds, dir } => {

@@ -40,6 +40,24 @@ fn subject(pose: &Pose) -> Subject {
     Subject { centre: [(lo.x + hi.x) as f64 / 2.0, (lo.y + hi.y) as f64 / 2.0], ground: 0.0, height: 1.75, reach: 0.45 }
 }
 
+/// Milliseconds a set of `count` of the paper's views of `size`² takes to render, over `poses`.
+pub fn ms_per_set(surface: &Surface, poses: &[Pose], size: usize, count: usize, shadows: bool, threads: usize, avx2: bool) -> f64 {
+    let mut renderer = Renderer::new(Lights { shadows, ..Lights::default() }, Stage::default(), 1024, threads);
+    renderer.avx2 = avx2;
+    let specs = &paper_views(size, 40.0)[..count];
+    let mut render = |pose: &Pose| {
+        let s = subject(pose);
+        let cameras: Vec<_> = specs.iter().map(|c| c.camera(&s)).collect();
+        renderer.render(surface, pose, &cameras, &s)
+    };
+    render(&poses[0]);
+    let clock = Instant::now();
+    for pose in poses {
+        std::hint::black_box(render(pose));
+    }
+    clock.elapsed().as_secs_f64() * 1e3 / poses.len() as f64
+}
+
 pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -> Result<String> {
     let (surface, poses) = walking_avatar(frames)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -49,22 +67,7 @@ pub fn bench(frames: usize, picture: &std::path::Path, pyrender: Option<&str>) -
         surface.triangles.len(),
         poses.len()
     );
-    let time = |size: usize, count: usize, shadows: bool, threads: usize, avx2: bool| {
-        let mut renderer = Renderer::new(Lights { shadows, ..Lights::default() }, Stage::default(), 1024, threads);
-        renderer.avx2 = avx2;
-        let specs = &paper_views(size, 40.0)[..count];
-        let mut render = |pose: &Pose| {
-            let s = subject(pose);
-            let cameras: Vec<_> = specs.iter().map(|c| c.camera(&s)).collect();
-            renderer.render(&surface, pose, &cameras, &s)
-        };
-        render(&poses[0]);
-        let clock = Instant::now();
-        for pose in &poses {
-            std::hint::black_box(render(pose));
-        }
-        clock.elapsed().as_secs_f64() * 1e3 / poses.len() as f64
-    };
+    let time = |size, count, shadows, threads, avx2| ms_per_set(&surface, &poses, size, count, shadows, threads, avx2);
     let row = |label: String, ms: f64| format!("| {label} | {ms:.1} | {:.1} |\n", 1e3 / ms);
     for (size, count, shadows) in [(512, 4, true), (512, 4, false), (512, 1, true), (256, 4, true)] {
         for threads in [1, cores].into_iter().collect::<std::collections::BTreeSet<_>>() {
