@@ -17,14 +17,14 @@
 launch:
 - arg: {name: out, default: out/demo, description: "folder for the bag and the videos; its bag/ must not exist"}
 - arg: {name: actions, default: "walk,jump,boxing", description: "actions to play in turn, comma-separated"}
-- arg: {name: length, default: "60", description: "frames per action (20 per second)"}
+- arg: {name: length, default: "60", description: "frames per action (rate of them a second)"}
 - arg: {name: seed, default: "0", description: "seed of the first clip"}
 - arg: {name: size, default: "512", description: "width and height of each view, in pixels"}
 - arg: {name: cameras, default: "", description: "a YAML cameras file for the renderer (empty: the paper's four views at size)"}
 - arg: {name: avatar, default: bundled, description: "bundled, template, a .glb or a photo"}
 - arg: {name: video, default: auto, description: "videos: mp4 (through ffmpeg), gif, or auto (mp4 where ffmpeg runs, else gif)"}
 - arg: {name: compression, default: "", description: "also record image_raw/compressed: png or jpeg (empty: no)"}
-- arg: {name: bag_compression, default: none, description: "the bag's chunks: none (as ros2 bag record), zstd (a sixth the size, a tenth of the graph's CPU at 30 Hz) or lz4"}
+- arg: {name: bag_compression, default: none, description: "the bag's chunks: none (as ros2 bag record), zstd (a sixth the size, for about a tenth more CPU at 30 Hz) or lz4"}
 - arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
 - arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
 - arg: {name: every_mesh, default: "true", description: "the renderer draws every mesh in order (paced); false: the newest, as in real time"}

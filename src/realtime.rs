@@ -30,8 +30,13 @@ pub fn graph(launch: &Path, rate: f64, runs: usize, out: &Path, args: &[String])
     let before = speed();
     let mut table = "| run | CPU while streaming (% of one core) | seconds | frames drawn |\n|---|---|---|---|\n".to_owned();
     for k in 0..runs {
-        let run = once(launch, rate, &out.join(format!("run{k}")), args)?;
+        let dir = out.join(format!("run{k}"));
+        let run = once(launch, rate, &dir, args)?;
         table += &format!("| {} | {:.0} | {:.2} | {} of {} |\n", k + 1, run.cpu_percent, run.seconds, run.drawn, run.frames);
+        // The last run's bag and videos stay to be looked at; the others would fill the disk.
+        if k + 1 < runs {
+            std::fs::remove_dir_all(&dir)?;
+        }
     }
     let after = speed();
     Ok(format!("{} at {rate} Hz in real time, {}:\n\n{table}\nA shadowed set of four 512² views on one thread took {before:.1} ms before the runs, {after:.1} ms after.\n", launch.display(), if args.is_empty() { "its defaults".to_owned() } else { args.join(" ") }))
