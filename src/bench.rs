@@ -303,14 +303,15 @@ pub fn cdr(iterations: usize) -> Result<String> {
     ))
 }
 
-/// CPU time (ns) a process has used so far, summed over its threads.
-fn cpu_ns(pid: u32) -> Result<u64> {
-    let mut total = 0;
-    for task in std::fs::read_dir(format!("/proc/{pid}/task"))? {
-        let stat = std::fs::read_to_string(task?.path().join("schedstat")).unwrap_or_default();
-        total += stat.split_whitespace().next().and_then(|v| v.parse::<u64>().ok()).unwrap_or(0);
-    }
-    Ok(total)
+/// User and system time (ns) a process has used so far, its ended threads included (the
+/// renderer's live for one frame: /proc/PID/task forgets them, /proc/PID/stat does not).
+pub fn cpu_ns(pid: u32) -> Result<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
+    // After the command's name in parentheses: state, then utime and stime as fields 12 and 13.
+    let fields: Vec<&str> = stat.rsplit_once(')').context("an unreadable /proc stat")?.1.split_whitespace().collect();
+    let ticks: u64 = fields.get(11..13).context("a short /proc stat")?.iter().map(|f| f.parse::<u64>()).sum::<Result<_, _>>()?;
+    // USER_HZ, the unit of those fields, is 100 on every Linux architecture this builds for.
+    Ok(ticks * 10_000_000)
 }
 
 /// A motion generator node streaming at `rate` to a recorder (both as their own processes, on a

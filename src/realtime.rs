@@ -59,9 +59,9 @@ fn once(launch: &Path, rate: f64, out: &Path, args: &[String]) -> Result<Run> {
     for line in BufReader::new(child.stderr.take().expect("piped")).lines() {
         let line = line?;
         if line.contains(STREAMING) && start.is_none() {
-            start = Some((process_cpu_ns(pid)?, Instant::now()));
+            start = Some((crate::bench::cpu_ns(pid)?, Instant::now()));
         } else if line.contains(ENDED) {
-            end = Some((process_cpu_ns(pid)?, Instant::now()));
+            end = Some((crate::bench::cpu_ns(pid)?, Instant::now()));
         } else if let Some(rest) = line.split("]: rendered ").nth(1) {
             // "rendered N frames; M meshes arrived while a frame was rendering and were not drawn"
             let numbers: Vec<usize> = rest.split(|c: char| !c.is_ascii_digit()).filter_map(|n| n.parse().ok()).collect();
@@ -73,15 +73,4 @@ fn once(launch: &Path, rate: f64, out: &Path, args: &[String]) -> Result<Run> {
     let seconds = (t1 - t0).as_secs_f64();
     let (drawn, frames) = counts.context("the renderer never said how many frames it drew")?;
     Ok(Run { cpu_percent: (cpu1 - cpu0) as f64 / 1e9 / seconds * 100.0, seconds, drawn, frames })
-}
-
-/// User and system time of a process so far, its ended threads included (the renderer's
-/// threads live for one frame: /proc/PID/task forgets them, /proc/PID/stat does not).
-fn process_cpu_ns(pid: u32) -> Result<u64> {
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat"))?;
-    // After the command's name in parentheses: state, then utime and stime as fields 12 and 13.
-    let fields: Vec<&str> = stat.rsplit_once(')').context("an unreadable /proc stat")?.1.split_whitespace().collect();
-    let ticks: u64 = fields.get(11..13).context("a short /proc stat")?.iter().map(|f| f.parse::<u64>()).sum::<Result<_, _>>()?;
-    // USER_HZ, the unit of those fields, is 100 on every Linux architecture this builds for.
-    Ok(ticks * 10_000_000)
 }
