@@ -27,7 +27,8 @@ launch:
 - arg: {name: bag_compression, default: none, description: "the bag's chunks: none (as ros2 bag record), zstd (a sixth the size, for about a tenth more CPU at 30 Hz) or lz4"}
 - arg: {name: rate, default: "20", description: "frames per second the generator streams at (its training data's rate is 20)"}
 - arg: {name: pace, default: /camera/front/camera_info, description: "camera_info topic each frame waits for (empty: stream in real time at rate, dropping what the renderer cannot keep up with)"}
-- arg: {name: every_mesh, default: "true", description: "the renderer draws every mesh in order (paced); false: the newest, as in real time"}
+- arg: {name: every_mesh, default: "true", description: "the renderer draws every mesh in order (paced); false: it keeps up, as in real time"}
+- arg: {name: max_lag, default: "2", description: "without every_mesh: meshes that may wait behind the one rendering, drawn in turn to catch up (0: the newest only)"}
 - arg: {name: marker_rate, default: "1.0", description: "RViz markers of the whole mesh per second of motion (0: none)"}
 
 - node:
@@ -71,6 +72,7 @@ launch:
     - {name: video_fps, value: $(var rate)}
     # Paced, it is never sent more than it can draw: draw each mesh.
     - {name: every_mesh, value: $(var every_mesh)}
+    - {name: max_lag, value: $(var max_lag)}
     # The recorder, so that the bag holds every frame's images.
     - {name: image_subscribers, value: 1}
     - {name: output, value: $(var out)/videos}

@@ -207,6 +207,8 @@ fn demo_graph_in_real_time_records_every_joint_state_and_mesh() {
     assert_eq!(values_on(&recorded, "/avatar/mesh").iter().map(stamp_of).collect::<Vec<_>>(), stamps, "a mesh per joint state");
     let drawn: Vec<(i64, i64)> = values_on(&recorded, "/camera/front/image_raw").iter().map(stamp_of).collect();
     assert!(!drawn.is_empty() && drawn.iter().all(|s| stamps.contains(s)), "images stamped like meshes: {drawn:?}");
+    // Catching up draws queued meshes in turn: never one twice, never out of order.
+    assert!(drawn.windows(2).all(|w| w[0] < w[1]), "images out of order: {drawn:?}");
 }
 
 /// A node that fails stops the demo graph, its error the launch's: without that, the generator

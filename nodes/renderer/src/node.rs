@@ -1,9 +1,10 @@
 //! The renderer node: hears the avatar's latched topology and its meshes; publishes, per
 //! camera, camera/<name>/image_raw (rgb8), camera_info and optionally image_raw/compressed,
 //! all stamped with the mesh's stamp, and the cameras' optical frames on /tf. When meshes come
-//! faster than it renders, it draws the newest. Asked to, it writes a GIF per view and a
+//! faster than it renders, it catches up over a few (`max_lag`) and skips older ones. Asked to, it writes a GIF per view and a
 //! contact sheet when it stops.
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
 
 use a2v_graph::{qos, Node, ParamSpec};
@@ -18,7 +19,7 @@ use a2v_graph::Publisher;
 use crate::camera::{paper_views, read_cameras, CameraSpec, Subject};
 use crate::render::{Frame, Renderer};
 use crate::ros::{self, Compression};
-use crate::scene::{Lights, Stage, Surface};
+use crate::scene::{Lights, Pose, Stage, Surface};
 use crate::video::{ffmpeg_runs, into_image, ContactSheet, Video};
 
 pub fn params() -> Vec<ParamSpec> {
@@ -38,7 +39,8 @@ pub fn params() -> Vec<ParamSpec> {
         ParamSpec::new("video_fps", 20.0, "frame rate of the videos"),
         ParamSpec::new("sheet_every", 6i64, "the contact sheet shows every Nth frame"),
         ParamSpec::new("image_subscribers", 0i64, "readers of each view's image_raw to wait for (up to 30 s) before the first frame (a recorder), so that they miss none"),
-        ParamSpec::new("every_mesh", false, "draw every mesh, in order (for a paced graph, which sends no more than it can take); false: of meshes that queued while a frame rendered, draw the newest"),
+        ParamSpec::new("every_mesh", false, "draw every mesh, in order (for a paced graph, which sends no more than it can take); false: keep up with the stream (max_lag)"),
+        ParamSpec::new("max_lag", 2i64, "without every_mesh: how many meshes may wait behind the one being drawn; they are drawn in turn, so that the renderer catches up after a slow frame, and older ones are skipped (0: only the newest is drawn)"),
     ]
 }
 
@@ -80,6 +82,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     let mut renderer = Renderer::new(Lights { shadows: p.bool("shadows"), ..Lights::default() }, stage, shadow_map, threads);
     let prefix = p.str("frame_prefix").to_owned();
     let every_mesh = p.bool("every_mesh");
+    let max_lag = usize::try_from(p.i64("max_lag")).ok().filter(|&n| n <= 1000).context("max_lag must be 0..1000 meshes")?;
     let program = p.str("ffmpeg");
     let ffmpeg = match p.str("video") {
         "gif" => None,
@@ -118,74 +121,75 @@ pub async fn run(mut node: Node) -> Result<()> {
     let names: Vec<&str> = views.iter().map(|v| v.spec.name.as_str()).collect();
     node.info(format!("{} cameras ({}), {threads} threads; waiting for avatar/topology", views.len(), names.join(", ")));
     let mut body: Option<Body> = None;
+    let mut queued: VecDeque<(DeformedMesh, Pose)> = VecDeque::new();
     let (mut rendered, mut late) = (0usize, 0usize);
     let shutdown = node.shutdown().clone();
     loop {
+        let idle = queued.is_empty();
         tokio::select! {
             biased;
             _ = shutdown.requested() => break,
-            topology = topologies.next() => match topology {
-                Some(Ok((t, _))) => match ros::surface(&t) {
-                    Ok(surface) => {
-                        node.info(format!("topology {}: {} vertices, {} triangles, {}", t.topology_id, surface.vertex_count, surface.triangles.len(), if surface.texture.is_some() { "textured" } else { "vertex colours" }));
-                        body = Some(Body { topology_id: t.topology_id, surface, size: None });
-                    }
-                    Err(e) => node.error(format!("skipped a topology: {e:#}")),
-                },
-                Some(Err(e)) => node.warn(format!("dropped an unreadable topology: {e:?}")),
-                None => {}
-            },
-            mesh = meshes.next() => match mesh {
-                Some(Ok((first, _))) => {
-                    let Some(b) = body.as_mut() else {
-                        node.warn("a mesh before any topology; skipped");
-                        continue;
-                    };
-                    // Meshes that queued while the last frame rendered are late: check them
-                    // all, draw the newest (unless every mesh is to be drawn).
-                    let mut newest = None;
-                    let mut pending = vec![first];
-                    if !every_mesh {
-                        while let Some(Some(Ok((next, _)))) = meshes.next().now_or_never() {
-                            pending.push(next);
+            topology = topologies.next() => {
+                match topology {
+                    Some(Ok((t, _))) => match ros::surface(&t) {
+                        Ok(surface) => {
+                            node.info(format!("topology {}: {} vertices, {} triangles, {}", t.topology_id, surface.vertex_count, surface.triangles.len(), if surface.texture.is_some() { "textured" } else { "vertex colours" }));
+                            body = Some(Body { topology_id: t.topology_id, surface, size: None });
+                            // Poses of the last body do not fit this one.
+                            late += queued.len();
+                            queued.clear();
                         }
-                    }
-                    for mesh in pending {
-                        match ros::pose(&mesh, b.topology_id, &b.surface) {
-                            Ok(pose) => late += newest.replace((mesh, pose)).is_some() as usize,
-                            Err(e) => node.warn(format!("skipped a mesh: {e:#}")),
-                        }
-                    }
-                    let Some((mesh, pose)) = newest else { continue };
-                    let subject = Subject::follow(&pose, renderer.stage.ground_height, &mut b.size);
-                    let cameras: Vec<_> = views.iter().map(|v| v.spec.camera(&subject)).collect();
-                    let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
-                    let stamp = mesh.header.stamp.clone();
-                    if let Some(sheet) = sheet.as_mut() {
-                        sheet.add(&frames);
-                    }
-                    let mut transforms = Vec::new();
-                    // Each frame's pixels are copied into its message and then moved to its video.
-                    for ((view, camera), frame) in views.iter_mut().zip(&cameras).zip(frames) {
-                        let header = Header { stamp: stamp.clone(), frame_id: ros::optical_frame(&prefix, camera) };
-                        view.image.async_publish(ros::image(&frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
-                        view.info.async_publish(ros::camera_info(camera, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish camera_info: {e:?}"))?;
-                        if let (Some(out), Some(format)) = (&view.compressed, compression) {
-                            let message = tokio::task::block_in_place(|| ros::compressed(&frame, header.clone(), format))?;
-                            out.async_publish(message).await.map_err(|e| anyhow::anyhow!("cannot publish a compressed image: {e:?}"))?;
-                        }
-                        if let Some(video) = &mut view.video {
-                            video.push(into_image(frame))?;
-                        }
-                        transforms.push(ros::camera_transform(camera, Header { stamp: stamp.clone(), frame_id: mesh.header.frame_id.clone() }, header.frame_id));
-                    }
-                    tf_out.async_publish(TFMessage { transforms }).await.map_err(|e| anyhow::anyhow!("cannot publish /tf: {e:?}"))?;
-                    rendered += 1;
+                        Err(e) => node.error(format!("skipped a topology: {e:#}")),
+                    },
+                    Some(Err(e)) => node.warn(format!("dropped an unreadable topology: {e:?}")),
+                    None => {}
                 }
+                continue;
+            }
+            mesh = meshes.next(), if idle => match mesh {
+                Some(Ok((mesh, _))) => enqueue(&node, body.as_ref(), mesh, &mut queued),
                 Some(Err(e)) => node.warn(format!("dropped an unreadable mesh: {e:?}")),
                 None => {}
             },
+            _ = std::future::ready(()), if !idle => {}
         }
+        // Meshes that queued while the last frame rendered are late: up to max_lag of them are
+        // drawn in turn, so that a slow frame (the first) costs latency, not frames; older ones
+        // are skipped (unless every mesh is to be drawn).
+        if !every_mesh {
+            while let Some(Some(Ok((next, _)))) = meshes.next().now_or_never() {
+                enqueue(&node, body.as_ref(), next, &mut queued);
+            }
+            while queued.len() > max_lag + 1 {
+                queued.pop_front();
+                late += 1;
+            }
+        }
+        let (Some((mesh, pose)), Some(b)) = (queued.pop_front(), body.as_mut()) else { continue };
+        let subject = Subject::follow(&pose, renderer.stage.ground_height, &mut b.size);
+        let cameras: Vec<_> = views.iter().map(|v| v.spec.camera(&subject)).collect();
+        let frames: Vec<Frame> = tokio::task::block_in_place(|| renderer.render(&b.surface, &pose, &cameras, &subject));
+        let stamp = mesh.header.stamp.clone();
+        if let Some(sheet) = sheet.as_mut() {
+            sheet.add(&frames);
+        }
+        let mut transforms = Vec::new();
+        // Each frame's pixels are copied into its message and then moved to its video.
+        for ((view, camera), frame) in views.iter_mut().zip(&cameras).zip(frames) {
+            let header = Header { stamp: stamp.clone(), frame_id: ros::optical_frame(&prefix, camera) };
+            view.image.async_publish(ros::image(&frame, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish an image: {e:?}"))?;
+            view.info.async_publish(ros::camera_info(camera, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish camera_info: {e:?}"))?;
+            if let (Some(out), Some(format)) = (&view.compressed, compression) {
+                let message = tokio::task::block_in_place(|| ros::compressed(&frame, header.clone(), format))?;
+                out.async_publish(message).await.map_err(|e| anyhow::anyhow!("cannot publish a compressed image: {e:?}"))?;
+            }
+            if let Some(video) = &mut view.video {
+                video.push(into_image(frame))?;
+            }
+            transforms.push(ros::camera_transform(camera, Header { stamp: stamp.clone(), frame_id: mesh.header.frame_id.clone() }, header.frame_id));
+        }
+        tf_out.async_publish(TFMessage { transforms }).await.map_err(|e| anyhow::anyhow!("cannot publish /tf: {e:?}"))?;
+        rendered += 1;
     }
     if let Some(dir) = &output {
         for view in views {
@@ -205,4 +209,15 @@ pub async fn run(mut node: Node) -> Result<()> {
     let late = late + mesh_subscription.dropped() as usize;
     node.info(format!("rendered {rendered} frames; {late} meshes arrived while a frame was rendering and were not drawn"));
     Ok(())
+}
+
+/// Queues a mesh with its pose when it fits the body; says why not when it does not.
+fn enqueue(node: &Node, body: Option<&Body>, mesh: DeformedMesh, queued: &mut VecDeque<(DeformedMesh, Pose)>) {
+    let Some(b) = body else {
+        return node.warn("a mesh before any topology; skipped");
+    };
+    match ros::pose(&mesh, b.topology_id, &b.surface) {
+        Ok(pose) => queued.push_back((mesh, pose)),
+        Err(e) => node.warn(format!("skipped a mesh: {e:#}")),
+    }
 }
