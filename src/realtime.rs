@@ -1,5 +1,5 @@
 //! `a2v bench graph`: the demo graph streaming in real time (the generator at a fixed rate, the
-//! renderer drawing the newest mesh when it is free), run in turn as its own process: the CPU
+//! renderer keeping up with it, `max_lag`), run in turn as its own process: the CPU
 //! it uses while frames stream and the frames it draws. This machine's speed swings by half
 //! from hour to hour, so a shadowed set of four 512² views rendered on one thread is timed
 //! before and after, to say how fast it was.
