@@ -20,7 +20,7 @@ use a2v_msgs::Message;
 use futures::{Stream, StreamExt};
 use ros2_client::qos::{Durability, History};
 use ros2_client::{Gid, MessageInfo, QosProfile, ROSTime, ReadError, ReadResult, WriteError};
-use rustdds::{DomainParticipant, GUID};
+use rustdds::{discovery::SubscriptionBuiltinTopicData, DomainParticipant, QosPolicies, GUID};
 use tokio::sync::Notify;
 
 /// One message as published: its CDR payload (encapsulation header included), who sent it, when.
@@ -109,6 +109,8 @@ struct Writer {
     type_name: &'static str,
     /// How many samples a latched writer keeps for late joiners (0: volatile).
     latched_depth: usize,
+    /// The QoS its DDS writer offers, which a DDS reader's request must be satisfied by.
+    offered: QosPolicies,
     participant: DomainParticipant,
     state: Mutex<State>,
 }
@@ -208,7 +210,7 @@ impl<M: Message> Publisher<M> {
             _ => 0,
         };
         let guid = dds.guid();
-        let writer = Arc::new(Writer { guid, topic: topic.to_owned(), type_name: M::TYPE_NAME, latched_depth, participant, state: Mutex::default() });
+        let writer = Arc::new(Writer { guid, topic: topic.to_owned(), type_name: M::TYPE_NAME, latched_depth, offered: QosPolicies::from(qos), participant, state: Mutex::default() });
         let mut registry = Registry::lock();
         for reader in registry.readers().filter(|r| r.hears(&writer)) {
             writer.attach(&reader.inbox, reader.with_history);
@@ -221,15 +223,21 @@ impl<M: Message> Publisher<M> {
         self.writer.guid
     }
 
-    /// This process's subscriptions and taps, and the DDS readers of other processes.
+    /// This process's subscriptions and taps, and the DDS readers of other processes that
+    /// match this writer.
     pub fn subscription_count(&self) -> usize {
         self.writer.state().inboxes.len() + self.remote_readers()
     }
 
-    /// Readers on the topic that DDS must serve: those not of this process.
+    /// Readers that DDS must serve: those not of this process that match this writer, as DDS
+    /// matches them: the topic, the type, and a QoS request the writer's offer satisfies (a
+    /// reader that asks a volatile writer for transient-local durability hears nothing of it,
+    /// so it must not count as one waited for).
     fn remote_readers(&self) -> usize {
         let readers = self.writer.participant.discovered_readers();
-        let on_topic: Vec<GUID> = readers.iter().filter(|r| *r.subscription_topic_data.topic_name() == self.writer.topic).map(|r| r.reader_proxy.remote_reader_guid).collect();
+        let dds_type = M::dds_type_name();
+        let matches = |r: &SubscriptionBuiltinTopicData| *r.topic_name() == self.writer.topic && *r.type_name() == dds_type && self.writer.offered.compliance_failure_wrt(&r.qos()).is_none();
+        let on_topic: Vec<GUID> = readers.iter().filter(|r| matches(&r.subscription_topic_data)).map(|r| r.reader_proxy.remote_reader_guid).collect();
         if on_topic.is_empty() {
             return 0;
         }
@@ -400,6 +408,27 @@ mod tests {
         }
         let over_dds: Vec<String> = tokio::time::timeout(Duration::from_secs(10), std::pin::pin!(plain.async_stream()).take(5).map(|r| r.unwrap().0.data).collect()).await.unwrap();
         assert_eq!(over_dds, expected);
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn only_dds_readers_the_writer_matches_count_as_subscribers() {
+        let topic = "/in_process/matched";
+        let (mut talker, mut latched_node, mut plain_node) = (node("matched_talker"), node("matched_latched"), node("matched_plain"));
+        let publisher = talker.publisher::<std_msgs::String>(topic, qos::reliable()).unwrap();
+        // Transient-local durability asked of a volatile writer: DDS does not match the two.
+        let latched_topic = latched_node.topic(topic, "std_msgs/msg/String", &qos::latched()).unwrap();
+        let latched = latched_node.ros().create_subscription::<std_msgs::String>(&latched_topic, Some(qos::latched())).unwrap();
+        let discovered = |guid: GUID| publisher.writer.participant.discovered_readers().iter().any(|r| r.reader_proxy.remote_reader_guid == guid);
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        while !discovered(latched.guid()) {
+            assert!(tokio::time::Instant::now() < deadline, "the transient-local reader was never discovered");
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        assert_eq!(publisher.subscription_count(), 0, "a reader the writer does not match counted");
+        let plain_topic = plain_node.topic(topic, "std_msgs/msg/String", &qos::reliable()).unwrap();
+        let _plain = plain_node.ros().create_subscription::<std_msgs::String>(&plain_topic, Some(qos::reliable())).unwrap();
+        assert!(talker.wait_for_subscribers(&publisher, 1, Duration::from_secs(10)).await, "the volatile reader is matched");
+        assert_eq!(publisher.subscription_count(), 1);
     }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
