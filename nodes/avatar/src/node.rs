@@ -101,10 +101,13 @@ pub async fn run(mut node: Node) -> Result<()> {
     let mesh_out = node.publisher::<DeformedMesh>("avatar/mesh", qos::reliable())?;
     let topology_out = node.publisher::<AvatarTopology>("avatar/topology", qos::latched())?;
     let marker_out = node.publisher::<Marker>("avatar/marker", qos::reliable())?;
-    let descriptions = node.subscription::<std_msgs::String>("robot_description", qos::latched())?;
-    let joints = node.subscription::<JointState>("joint_states", qos::reliable())?;
-    let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
+    // Its readers first, then its inputs: a generator waiting for this subscription streams
+    // only once each mesh has somewhere to go (joint states heard while waiting would be
+    // dropped beyond the subscription's depth).
     node.wait_for_subscribers(&mesh_out, usize::try_from(p.i64("mesh_subscribers")).unwrap_or(0), std::time::Duration::from_secs(30)).await;
+    let descriptions = node.subscription::<std_msgs::String>("robot_description", qos::latched())?;
+    let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
+    let joints = node.subscription::<JointState>("joint_states", qos::reliable())?;
     let (mut descriptions, mut joints, mut tf) = (std::pin::pin!(descriptions.async_stream()), std::pin::pin!(joints.async_stream()), std::pin::pin!(tf.async_stream()));
     let mut roots = Roots { child: format!("{}base_link", p.str("frame_prefix")), recent: VecDeque::new() };
     let colors = crate::ros::colours(&avatar.body, texture.as_ref());

@@ -110,13 +110,14 @@ pub async fn run(mut node: Node) -> Result<()> {
     }
     let mut sheet = output.as_ref().map(|_| ContactSheet::new(usize::try_from(p.i64("sheet_every")).unwrap_or(6), 160));
     let tf_out = node.publisher::<TFMessage>("/tf", qos::reliable())?;
-    let topologies = node.subscription::<AvatarTopology>("avatar/topology", qos::latched())?;
-    let mesh_subscription = node.subscription::<DeformedMesh>("avatar/mesh", qos::reliable())?;
+    // Its readers first, then its inputs, as the avatar's: meshes are sent once it listens.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     for view in &views {
         let left = deadline.saturating_duration_since(std::time::Instant::now());
         node.wait_for_subscribers(&view.image, usize::try_from(p.i64("image_subscribers")).unwrap_or(0), left).await;
     }
+    let topologies = node.subscription::<AvatarTopology>("avatar/topology", qos::latched())?;
+    let mesh_subscription = node.subscription::<DeformedMesh>("avatar/mesh", qos::reliable())?;
     let (mut topologies, mut meshes) = (std::pin::pin!(topologies.async_stream()), std::pin::pin!(mesh_subscription.async_stream()));
     let names: Vec<&str> = views.iter().map(|v| v.spec.name.as_str()).collect();
     node.info(format!("{} cameras ({}), {threads} threads; waiting for avatar/topology", views.len(), names.join(", ")));
