@@ -13,8 +13,9 @@ use a2v_avatar::{preview, ros as avatar_ros};
 use a2v_kinematics::{urdf, Skeleton};
 use a2v_motion_generator::data::humanact12;
 use a2v_motion_generator::ros::{self as motion_ros, Frames};
+use a2v_motion_generator::shipped::Catalogue;
 use a2v_motion_generator::stream::Frame;
-use a2v_motion_generator::{sample, train};
+use a2v_motion_generator::sample;
 use anyhow::{Context as _, Result};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
@@ -162,10 +163,10 @@ fn pose(args: PoseArgs) -> Result<()> {
     let (motion, stem) = match &args.motion {
         Some(file) => (humanact12::read_frames(file)?, file.file_stem().unwrap_or_default().to_string_lossy().into_owned()),
         None => {
-            let (net, _vs, options) = if args.model.is_empty() { train::load_shipped()? } else { train::load(args.model.as_ref())? };
-            let action = options.label_set().index_of(&args.action).map_err(anyhow::Error::msg)?;
+            let catalogue = if args.model.is_empty() { Catalogue::shipped()? } else { Catalogue::folder(args.model.as_ref())? };
+            let (model, action) = catalogue.resolve(&args.action).map_err(anyhow::Error::msg)?;
             tch::manual_seed(args.seed);
-            let motion = sample::generate(&net, &sample::Request::action(action, args.length, skeleton.rest_lengths.clone()), 1).remove(0);
+            let motion = sample::generate(&catalogue.models[model].1.model, &sample::Request::action(action, args.length, skeleton.rest_lengths.clone()), 1).remove(0);
             (motion, format!("{}_{}", args.action, args.seed))
         }
     };

@@ -53,8 +53,13 @@ enum Command {
     },
     /// Show what this build links and how it discovers peers.
     Doctor,
-    /// Train action2motion on the synthetic dataset (default) or a HumanAct12 folder.
+    /// Train action2motion on the motion capture (default), the procedural set or a folder.
     Train(motion::TrainArgs),
+    /// Datasets: convert motion capture into the project's skeleton and frame rate.
+    Dataset {
+        #[command(subcommand)]
+        command: DatasetCommand,
+    },
     /// Train the GRU action classifier that `a2v eval` extracts its features with.
     TrainClassifier(motion::TrainClassifierArgs),
     /// Sample motions from a trained model: .npy (HumanAct12 layout), .bvh and a PNG strip each;
@@ -70,6 +75,13 @@ enum Command {
         #[command(subcommand)]
         command: BenchCommand,
     },
+}
+
+#[derive(Subcommand)]
+enum DatasetCommand {
+    /// The Bandai Namco Research Motion Dataset's BVH clips → datasets/bandai_namco (clips.json
+    /// and joints.npy.zst: HumanAct12's 24 joints at 20 fps, int16 millimetres).
+    Import(motion::ImportArgs),
 }
 
 #[derive(Subcommand)]
@@ -92,10 +104,22 @@ enum BenchCommand {
     },
     /// Sampling speed: one 60-frame motion (batch 1) and 3000 motions in one batch.
     Generate {
-        #[arg(long, default_value = "models/glmi_m")]
+        #[arg(long, default_value = "models/bandai_namco/glmi_m")]
         model: PathBuf,
         #[arg(long, default_value_t = 3000)]
         batch: usize,
+    },
+    /// Training speed: windows per second for each variant, thread count and batch size.
+    Train {
+        #[arg(long, value_delimiter = ',', default_value = "glmi_m")]
+        variants: Vec<String>,
+        #[arg(long = "thread-counts", value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<i32>,
+        #[arg(long, value_delimiter = ',', default_value = "32,128,256,512,1024")]
+        batches: Vec<usize>,
+        /// Timed iterations per setting.
+        #[arg(long, default_value_t = 10)]
+        iterations: usize,
     },
     /// The demo graph streaming in real time: its CPU use while frames stream and the frames it
     /// draws, beside the time a shadowed set of four 512² views takes (the machine's speed).
@@ -265,8 +289,10 @@ async fn run(cli: Cli) -> Result<()> {
         Command::Bag { command } => bag(command, shutdown).await,
         Command::Train(args) => {
             let stop = shutdown.clone();
-            tokio::task::spawn_blocking(move || motion::train(args, move || stop.is_triggered())).await?
+            let threads = cli.threads;
+            tokio::task::spawn_blocking(move || motion::train(args, threads, move || stop.is_triggered())).await?
         }
+        Command::Dataset { command: DatasetCommand::Import(args) } => tokio::task::spawn_blocking(move || motion::import(args)).await?,
         Command::TrainClassifier(args) => tokio::task::spawn_blocking(move || motion::train_classifier(args)).await?,
         Command::Generate(args) => motion::generate(args),
         Command::Eval(args) => tokio::task::spawn_blocking(move || motion::eval(args)).await?,
@@ -286,6 +312,10 @@ async fn run(cli: Cli) -> Result<()> {
             }
             BenchCommand::Generate { model, batch } => {
                 print!("{}", bench::generate(&model, batch)?);
+                Ok(())
+            }
+            BenchCommand::Train { variants, threads, batches, iterations } => {
+                print!("{}", tokio::task::spawn_blocking(move || bench::train(&variants, &threads, &batches, iterations)).await??);
                 Ok(())
             }
             BenchCommand::Graph { launch, rate, runs, out, args } => {

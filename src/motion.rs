@@ -4,39 +4,32 @@
 use std::path::{Path, PathBuf};
 
 use a2v_kinematics::Skeleton;
-use a2v_motion_generator::data::{self, bvh, humanact12, synthetic, Clip, Motion};
+use a2v_motion_generator::data::{bandai_namco, bvh, humanact12, store, Dataset, Motion, FPS};
 use a2v_motion_generator::model::{Action2Motion, Variant};
+use a2v_motion_generator::shipped::Catalogue;
 use a2v_motion_generator::{classifier, eval, render, sample, train};
 use anyhow::Result;
 
 /// Where the motions come from.
 #[derive(clap::Args)]
 pub struct DatasetArg {
-    /// `synthetic` (the bundled procedural dataset), or a folder of HumanAct12 .npy clips.
-    #[arg(long, default_value = "synthetic")]
+    /// `bandai_namco` (motion capture, CC BY-NC 4.0, committed in datasets/), `synthetic` (the
+    /// procedural dataset, built in), or a folder: a converted dataset or HumanAct12 .npy clips.
+    #[arg(long, default_value = "bandai_namco")]
     dataset: String,
-    /// coarse (12 actions) or fine (34).
-    #[arg(long, default_value = "coarse")]
-    labels: String,
+    /// The label set: `actions` for a converted dataset; `coarse` (12) or `fine` (34) for
+    /// HumanAct12 and the procedural set. Default: the dataset's own.
+    #[arg(long)]
+    labels: Option<String>,
 }
 
 impl DatasetArg {
-    /// The dataset's clips, split into (training, held-out): every fifth clip is held out.
-    fn split(&self) -> Result<(Vec<Clip>, Vec<Clip>)> {
-        let clips = match self.dataset.as_str() {
-            "synthetic" => synthetic::generate(synthetic::DEFAULT_SEED),
-            dir => humanact12::load_dir(Path::new(dir))?,
-        };
-        let (test, train): (Vec<_>, Vec<_>) = clips.into_iter().enumerate().partition(|(i, _)| synthetic::is_test(*i));
-        Ok((train.into_iter().map(|(_, c)| c).collect(), test.into_iter().map(|(_, c)| c).collect()))
+    fn labels(&self) -> String {
+        self.labels.clone().unwrap_or_else(|| Dataset::default_labels(&self.dataset).to_owned())
     }
 
-    fn label_set(&self) -> Result<data::labels::LabelSet> {
-        match self.labels.as_str() {
-            "coarse" => Ok(data::labels::LabelSet::Coarse),
-            "fine" => Ok(data::labels::LabelSet::Fine),
-            other => anyhow::bail!("unknown label set '{other}'; valid: coarse, fine"),
-        }
+    fn load(&self) -> Result<Dataset> {
+        Dataset::load(&self.dataset, &self.labels())
     }
 }
 
@@ -45,8 +38,10 @@ pub struct TrainArgs {
     /// Decoder variant: plain, lie, glmi_m, glmi_r, or the cond_gru baseline.
     #[arg(long, default_value = "glmi_m")]
     variant: String,
+    /// Total iterations (with --resume: where the run ends, counting those already done).
     #[arg(long, default_value_t = 3000)]
     iterations: usize,
+    /// Windows per batch.
     #[arg(long, default_value_t = 128)]
     batch: usize,
     #[arg(long, default_value_t = 0)]
@@ -54,31 +49,87 @@ pub struct TrainArgs {
     /// Adam learning rate (the paper's is 2e-4).
     #[arg(long, default_value_t = 2e-4)]
     lr: f64,
-    /// GLMI's trajectory alignment loss: `norm` (‖V − V̂‖₂, as the paper writes it) or
-    /// `squared` (‖V − V̂‖₂²).
-    #[arg(long, default_value = "norm")]
+    /// p_tf: the share of sequences fed their real previous poses (the paper's 0.6); the
+    /// others are fed their own outputs.
+    #[arg(long, default_value_t = 0.6)]
+    teacher_forcing: f64,
+    /// λ_kl at the start and at the end of the run (annealed linearly between).
+    #[arg(long, default_value_t = 0.001)]
+    kl_start: f64,
+    #[arg(long, default_value_t = 0.01)]
+    kl_end: f64,
+    /// GLMI's trajectory alignment loss: `squared` (‖V − V̂‖₂², a squared error like the
+    /// reconstruction's) or `norm` (‖V − V̂‖₂, as the paper writes it).
+    #[arg(long, default_value = "squared", value_parser = ["squared", "norm"])]
     align_loss: String,
+    /// λ_align (the paper's 10).
+    #[arg(long, default_value_t = 10.0)]
+    align: f64,
+    /// Checkpoint every this many iterations.
+    #[arg(long, default_value_t = 250)]
+    checkpoint_every: usize,
     #[command(flatten)]
     data: DatasetArg,
+    /// Checkpoint folder to write.
     #[arg(long)]
     out: PathBuf,
+    /// Continue the checkpoint in --out up to --iterations, with its own options.
     #[arg(long)]
     resume: bool,
 }
 
-pub fn train(args: TrainArgs, stop: impl Fn() -> bool) -> Result<()> {
+pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<()> {
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
-    args.data.label_set()?;
-    let (train_clips, _) = args.data.split()?;
+    anyhow::ensure!((0.0..=1.0).contains(&args.teacher_forcing), "--teacher-forcing {} is not a share in 0..1", args.teacher_forcing);
+    anyhow::ensure!(args.checkpoint_every > 0 && args.batch > 0, "--batch and --checkpoint-every must be positive");
+    let data = args.data.load()?;
     let mut options = train::TrainOptions::paper(variant, args.iterations, args.batch);
     options.seed = args.seed;
     options.lr = args.lr;
+    options.teacher_forcing = args.teacher_forcing;
+    options.kl_start = args.kl_start;
+    options.kl_end = args.kl_end;
+    options.align = args.align;
     options.align_loss = train::AlignLoss::parse(&args.align_loss)?;
-    options.labels = args.data.labels.clone();
+    options.checkpoint_every = args.checkpoint_every;
+    options.labels = args.data.labels();
     options.dataset = args.data.dataset.clone();
-    eprintln!("training {} on {} clips of the {} dataset", variant.name(), train_clips.len(), options.dataset);
-    let weights = train::train(&train_clips, options, &args.out, args.resume, stop)?;
+    options.actions = data.actions.clone();
+    eprintln!("training {} on {} clips of the {} dataset ({} actions)", variant.name(), data.train.len(), options.dataset, data.actions.count());
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let weights = train::train(&data.train, options, &args.out, args.resume, (command, threads), stop)?;
     eprintln!("weights in {}", weights.display());
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct ImportArgs {
+    /// A checkout of github.com/BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset.
+    #[arg(long)]
+    bandai_namco: PathBuf,
+    #[arg(long, default_value = "datasets/bandai_namco")]
+    out: PathBuf,
+}
+
+/// `a2v dataset import`: BVH motion capture → the project's skeleton and frame rate, compact.
+pub fn import(args: ImportArgs) -> Result<()> {
+    let bar = a2v_motion_generator::progress::bar(0);
+    let store = bandai_namco::import(&args.bandai_namco, |done, total, name| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        bar.set_message(name.to_owned());
+        a2v_motion_generator::progress::log_line(&bar, 200);
+    })?;
+    bar.finish_and_clear();
+    let source = "Bandai Namco Research Motion Dataset, sets 1 and 2 (https://github.com/BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset), (c) 2022 Bandai Namco Research Inc.";
+    store::write(&args.out, &store, source, "CC BY-NC 4.0")?;
+    let frames: usize = store.clips.iter().map(|c| c.frames.len()).sum();
+    let held_out = store.clips.iter().filter(|c| c.held_out).count();
+    println!("{} clips ({held_out} held out), {frames} frames at {FPS} fps, {} actions, in {}", store.clips.len(), store.actions.len(), args.out.display());
+    for (a, name) in store.actions.iter().enumerate() {
+        let clips: Vec<_> = store.clips.iter().filter(|c| c.label == a).collect();
+        println!("  {name:<22} {:>4} clips, {:>4} held out", clips.len(), clips.iter().filter(|c| c.held_out).count());
+    }
     Ok(())
 }
 
@@ -94,16 +145,17 @@ pub struct TrainClassifierArgs {
     seed: u64,
     #[command(flatten)]
     data: DatasetArg,
-    #[arg(long, default_value = "models/classifier")]
+    #[arg(long)]
     out: PathBuf,
 }
 
 pub fn train_classifier(args: TrainClassifierArgs) -> Result<()> {
-    args.data.label_set()?;
-    let (train_clips, test_clips) = args.data.split()?;
+    let data = args.data.load()?;
+    let (train_clips, test_clips) = (data.train, data.test);
     let info = classifier::ClassifierInfo {
-        labels: args.data.labels.clone(),
+        labels: args.data.labels(),
         dataset: args.data.dataset.clone(),
+        actions: data.actions,
         iterations: args.iterations,
         batch: args.batch,
         lr: args.lr,
@@ -119,9 +171,14 @@ pub fn train_classifier(args: TrainClassifierArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 pub struct GenerateArgs {
-    #[arg(long, default_value = "models/glmi_m")]
-    model: PathBuf,
-    /// An action of the model's label set (coarse or fine names), or `all` for each in turn.
+    /// A checkpoint folder of `a2v train`; default: the models built into this binary.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// List the actions the model(s) know and stop.
+    #[arg(long)]
+    list: bool,
+    /// An action the model knows (`model/action` picks one of the built-in models'), or `all`
+    /// for each in turn.
     #[arg(long, default_value = "walk")]
     action: String,
     /// Switch to this action mid-way (the paper's action transition).
@@ -133,16 +190,19 @@ pub struct GenerateArgs {
     /// Outpainting: keep the first `--keep` frames of this (T, 24, 3) .npy motion, generate the rest.
     #[arg(long)]
     outpaint: Option<PathBuf>,
+    /// Frames of `--outpaint` kept.
     #[arg(long, default_value_t = 10)]
     keep: usize,
     /// Latent interpolation: this many motions kick-started from first-frame noises on the line
     /// between two random draws (instead of `--count` independent samples).
     #[arg(long)]
     interpolate: Option<usize>,
+    /// Frames per motion (at 20 fps).
     #[arg(long, default_value_t = 60)]
     length: usize,
     #[arg(long, default_value_t = 0)]
     seed: i64,
+    /// Motions per action.
     #[arg(long, default_value_t = 1)]
     count: usize,
     /// Multiplies every bone length (body scale).
@@ -153,22 +213,33 @@ pub struct GenerateArgs {
 }
 
 pub fn generate(args: GenerateArgs) -> Result<()> {
-    let (net, _vs, options) = train::load(&args.model)?;
-    let labels = options.label_set();
+    let catalogue = match &args.model {
+        Some(path) => Catalogue::folder(path)?,
+        None => Catalogue::shipped()?,
+    };
+    if args.list {
+        for (name, trained) in &catalogue.models {
+            println!("{name} ({}, {} on {}):", trained.options().variant, trained.options().labels, trained.options().dataset);
+        }
+        println!("{}", catalogue.action_names().join("\n"));
+        return Ok(());
+    }
     let actions: Vec<String> = match args.action.as_str() {
-        "all" => labels.names().into_iter().map(String::from).collect(),
+        "all" => catalogue.action_names(),
         one => vec![one.to_owned()],
     };
     let skeleton = Skeleton::humanact12();
     let mut strips = Vec::new();
     for action in &actions {
-        let first = labels.index_of(action).map_err(anyhow::Error::msg)?;
+        let (model, first) = catalogue.resolve(action).map_err(anyhow::Error::msg)?;
+        let net = &catalogue.models[model].1.model;
         let mut request = sample::Request::action(first, args.length, skeleton.rest_lengths.iter().map(|l| l * args.bone_scale).collect());
-        let mut stem = action.clone();
+        let mut stem = action.replace('/', "_");
         if let Some(next) = &args.then {
-            let second = labels.index_of(next).map_err(anyhow::Error::msg)?;
+            let (next_model, second) = catalogue.resolve(next).map_err(anyhow::Error::msg)?;
+            anyhow::ensure!(next_model == model, "'{action}' and '{next}' are actions of different models; a transition stays within one");
             request.actions.iter_mut().skip(args.switch_at.unwrap_or(args.length / 2)).for_each(|a| *a = second);
-            stem += &format!("_to_{next}");
+            stem += &format!("_to_{}", next.replace('/', "_"));
         }
         if let Some(clip) = &args.outpaint {
             let given = humanact12::read_frames(clip)?;
@@ -183,17 +254,17 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
         tch::manual_seed(args.seed);
         let count = match args.interpolate {
             Some(steps) => {
-                request.first_noise = Some(sample::interpolated_noise(&net, steps, args.seed));
+                request.first_noise = Some(sample::interpolated_noise(net, steps, args.seed));
                 stem += "_interpolated";
                 steps
             }
             None => args.count,
         };
-        let motions = sample::generate(&net, &request, count);
+        let motions = sample::generate(net, &request, count);
         strips.extend(write_motions(&args.out, &format!("{stem}_{}", args.seed), &skeleton, &motions)?);
     }
     if strips.len() > 1 {
-        let path = args.out.join(format!("sheet_{}_{}.png", args.action, args.seed));
+        let path = args.out.join(format!("sheet_{}_{}.png", args.action.replace('/', "_"), args.seed));
         render::sheet(&strips).save(&path)?;
         println!("{}", path.display());
     }
@@ -207,7 +278,7 @@ fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]
     for (i, m) in motions.iter().enumerate() {
         let base = out.join(format!("{stem}_{i}"));
         humanact12::write_file(&base.with_extension("npy"), m)?;
-        std::fs::write(base.with_extension("bvh"), bvh::write(skeleton, m, synthetic::FPS))?;
+        std::fs::write(base.with_extension("bvh"), bvh::write(skeleton, m, FPS))?;
         let strip = render::strip(skeleton, m, 6);
         strip.save(base.with_extension("png"))?;
         strips.push((format!("{stem}_{i}"), strip));
@@ -218,11 +289,13 @@ fn write_motions(out: &Path, stem: &str, skeleton: &Skeleton, motions: &[Motion]
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
-    /// Trained model folders, one table row each (default: the shipped GLMI-M).
-    #[arg(long = "model", default_value = "models/glmi_m")]
+    /// Trained model folders, one table row each.
+    #[arg(long = "model", default_value = "models/bandai_namco/glmi_m")]
     models: Vec<PathBuf>,
-    #[arg(long, default_value = "models/classifier")]
+    /// The feature extractor; its dataset and labels are the evaluation's.
+    #[arg(long, default_value = "models/bandai_namco/classifier")]
     classifier: PathBuf,
+    /// Motions per row and repetition.
     #[arg(long, default_value_t = 3000)]
     motions: usize,
     #[arg(long, default_value_t = 20)]
@@ -236,21 +309,29 @@ pub struct EvalArgs {
 
 pub fn eval(args: EvalArgs) -> Result<()> {
     let (net, _cvs, info) = classifier::load(&args.classifier)?;
-    let labels = info.label_set();
-    let data = DatasetArg { dataset: info.dataset.clone(), labels: info.labels.clone() };
-    let (train_clips, test_clips) = data.split()?;
-    let mut loaded: Vec<(String, Action2Motion, tch::nn::VarStore)> = Vec::new();
+    let actions = info.actions();
+    let data = Dataset::load(&info.dataset, &info.labels)?;
+    let mut loaded: Vec<(String, train::Trained)> = Vec::new();
     for path in &args.models {
-        let (model, vs, options) = train::load(path)?;
-        anyhow::ensure!(options.labels == info.labels && options.dataset == info.dataset, "{} was trained on {} labels of {}, the classifier on {} labels of {}", path.display(), options.labels, options.dataset, info.labels, info.dataset);
-        loaded.push((format!("{} ({})", options.variant, path.display()), model, vs));
+        let trained = train::load(path)?;
+        let options = trained.options();
+        anyhow::ensure!(
+            options.actions() == actions && options.dataset == info.dataset,
+            "{} was trained on the {} actions of {}, the classifier on the {} of {}",
+            path.display(),
+            options.labels,
+            options.dataset,
+            info.labels,
+            info.dataset
+        );
+        loaded.push((format!("{} ({})", options.variant, path.display()), trained));
     }
-    let models: Vec<(String, &Action2Motion)> = loaded.iter().map(|(n, m, _)| (n.clone(), m)).collect();
-    let locomotion: Vec<usize> = ["walk", "run", "jump"].iter().filter_map(|a| labels.index_of(a).ok()).collect();
+    let models: Vec<(String, &Action2Motion)> = loaded.iter().map(|(n, t)| (n.clone(), &t.model)).collect();
+    let locomotion: Vec<usize> = actions.names.iter().enumerate().filter(|(_, a)| eval::is_locomotion(a)).map(|(i, _)| i).collect();
     let protocol = eval::Protocol { motions: args.motions, repetitions: args.repetitions, seed: args.seed, ..eval::Protocol::paper() };
     let started = std::time::Instant::now();
-    let reference = train::MotionSet::new(&train_clips, labels, protocol.length);
-    let held_out = train::MotionSet::new(&test_clips, labels, protocol.length);
+    let reference = train::MotionSet::new(&data.train, protocol.length);
+    let held_out = train::MotionSet::new(&data.test, protocol.length);
     let rows = eval::evaluate(&net, &reference, &held_out, &models, &locomotion, &protocol);
     let table = eval::table(&rows);
     print!("{table}");

@@ -9,9 +9,8 @@ use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module, OptimizerConfig, RNN};
 use tch::{Device, Kind, Tensor};
 
-use crate::data::labels::LabelSet;
 use crate::data::synthetic::Rng;
-use crate::data::Clip;
+use crate::data::{Actions, Clip};
 use crate::train::MotionSet;
 
 pub const FEATURES: i64 = 30;
@@ -52,6 +51,9 @@ impl Classifier {
 pub struct ClassifierInfo {
     pub labels: String,
     pub dataset: String,
+    /// The classes, in order (empty in files older than this field: HumanAct12's, from `labels`).
+    #[serde(default)]
+    pub actions: Actions,
     pub iterations: usize,
     pub batch: usize,
     pub lr: f64,
@@ -61,8 +63,8 @@ pub struct ClassifierInfo {
 }
 
 impl ClassifierInfo {
-    pub fn label_set(&self) -> LabelSet {
-        if self.labels == "fine" { LabelSet::Fine } else { LabelSet::Coarse }
+    pub fn actions(&self) -> Actions {
+        if self.actions.names.is_empty() { Actions::humanact12(self.labels == "fine") } else { self.actions.clone() }
     }
 }
 
@@ -71,10 +73,9 @@ impl ClassifierInfo {
 pub fn train(train: &[Clip], test: &[Clip], mut info: ClassifierInfo, out: &Path) -> Result<PathBuf> {
     std::fs::create_dir_all(out)?;
     tch::manual_seed(info.seed as i64);
-    let labels = info.label_set();
-    let data = MotionSet::new(train, labels, 60);
+    let data = MotionSet::new(train, 60);
     let vs = nn::VarStore::new(Device::Cpu);
-    let net = Classifier::new(&vs.root(), labels.count());
+    let net = Classifier::new(&vs.root(), info.actions().count());
     let mut opt = nn::Adam::default().build(&vs, info.lr)?;
     let mut rng = Rng::new(info.seed);
     let bar = crate::progress::bar(info.iterations as u64);
@@ -88,7 +89,7 @@ pub fn train(train: &[Clip], test: &[Clip], mut info: ClassifierInfo, out: &Path
         crate::progress::log_line(&bar, 100);
     }
     bar.finish();
-    info.test_accuracy = accuracy(&net, &MotionSet::new(test, labels, 60), &mut Rng::new(info.seed ^ 0x7e57), 3000);
+    info.test_accuracy = accuracy(&net, &MotionSet::new(test, 60), &mut Rng::new(info.seed ^ 0x7e57), 3000);
     let weights = out.join("classifier.safetensors");
     vs.save(&weights)?;
     std::fs::write(out.join("classifier.json"), serde_json::to_string_pretty(&info)?)?;
@@ -113,7 +114,7 @@ pub fn load(dir: &Path) -> Result<(Classifier, nn::VarStore, ClassifierInfo)> {
         &std::fs::read_to_string(dir.join("classifier.json")).with_context(|| format!("no classifier.json in {}", dir.display()))?,
     )?;
     let mut vs = nn::VarStore::new(Device::Cpu);
-    let net = Classifier::new(&vs.root(), info.label_set().count());
+    let net = Classifier::new(&vs.root(), info.actions().count());
     vs.load(dir.join("classifier.safetensors"))?;
     Ok((net, vs, info))
 }

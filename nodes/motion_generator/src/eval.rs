@@ -7,7 +7,8 @@ use nalgebra::{DMatrix, DVector};
 use tch::{Kind, Tensor};
 
 use crate::classifier::Classifier;
-use crate::data::synthetic::{Rng, FPS};
+use crate::data::synthetic::Rng;
+use crate::data::FPS;
 use crate::model::Action2Motion;
 use crate::train::MotionSet;
 
@@ -119,6 +120,11 @@ pub fn multimodality(features: &DMatrix<f64>, labels: &[i64], pairs: usize, rng:
         per_class.push(total / pairs as f64);
     }
     per_class.iter().sum::<f64>() / per_class.len().max(1) as f64
+}
+
+/// Whether foot skating is measured on an action: walking, running and jumping of any kind.
+pub fn is_locomotion(action: &str) -> bool {
+    ["walk", "run", "dash", "jump"].iter().any(|l| action.starts_with(l))
 }
 
 /// HumanAct12's feet, each as (ankle, toe): left (7, 10) and right (8, 11).

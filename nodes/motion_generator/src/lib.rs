@@ -11,6 +11,7 @@ pub mod progress;
 pub mod render;
 pub mod ros;
 pub mod sample;
+pub mod shipped;
 pub mod stream;
 pub mod text;
 pub mod train;

@@ -17,17 +17,17 @@ use tokio::time::{interval, MissedTickBehavior};
 
 use crate::ros::{self, Frames};
 use crate::stream::{Change, ClipSpec, Frame, MotionStream};
-use crate::train;
+use crate::shipped::Catalogue;
 
 pub fn params() -> Vec<ParamSpec> {
     vec![
-        ParamSpec::new("action", "walk", "action to stream: a name of the model's label set (a coarse model also takes fine names); a comma-separated list plays them in turn, each clip blending into the next"),
+        ParamSpec::new("action", "walk", "action to stream: one of the model's actions (`a2v generate --list` names the built-in ones; `model/action` picks a model's), a comma-separated list plays them in turn, each clip blending into the next"),
         ParamSpec::new("seed", 0i64, "random seed of the first clip; looping clips take the next seeds"),
         ParamSpec::new("length", 60i64, "frames per clip"),
         ParamSpec::new("loop", true, "start a new clip (next seed) when one ends, from where it ended; false: the node ends after the last clip"),
         ParamSpec::new("rate", 20.0, "frames per second (the training data's rate is 20)"),
         ParamSpec::new("bone_scale", 1.0, "multiplies every bone length (body scale)"),
-        ParamSpec::new("model", "", "checkpoint folder of `a2v train`; empty uses the GLMI-M built into this binary"),
+        ParamSpec::new("model", "", "checkpoint folder of `a2v train`; empty uses the GLMI-Ms built into this binary (motion capture first, then the procedural set)"),
         ParamSpec::new("frame_prefix", "", "prefix of every tf frame of the skeleton, as robot_state_publisher's frame_prefix"),
         ParamSpec::new("world_frame", "world", "fixed frame the skeleton's root moves in"),
         ParamSpec::new("origin_x", 0.0, "x (m) in world_frame where the motion starts, to stand several skeletons side by side"),
@@ -49,22 +49,20 @@ struct Outputs {
 
 pub async fn run(mut node: Node) -> Result<()> {
     let p = node.params().clone();
-    let (model, _vs, options) = match p.str("model") {
-        "" => train::load_shipped()?,
-        path => train::load(std::path::Path::new(path))?,
+    let catalogue = match p.str("model") {
+        "" => Catalogue::shipped()?,
+        path => Catalogue::folder(std::path::Path::new(path))?,
     };
-    let model_name = format!("{} ({})", options.variant, if p.str("model").is_empty() { "shipped" } else { p.str("model") });
     let rate = p.f64("rate");
     anyhow::ensure!(rate.is_finite() && rate > 0.0 && rate <= 1000.0, "rate {rate} must be in (0, 1000] frames per second");
     let positive = |name: &str| usize::try_from(p.i64(name)).ok().filter(|&v| v > 0).with_context(|| format!("{name} must be positive, not {}", p.i64(name)));
     let mut plan: std::collections::VecDeque<String> = p.str("action").split(',').map(|a| a.trim().to_owned()).filter(|a| !a.is_empty()).collect();
-    let labels = options.label_set();
     for action in &plan {
-        labels.index_of(action).map_err(anyhow::Error::msg).with_context(|| format!("action list {:?}", p.str("action")))?;
+        catalogue.resolve(action).map_err(anyhow::Error::msg).with_context(|| format!("action list {:?}", p.str("action")))?;
     }
     let first = plan.pop_front().context("the action parameter names no action")?;
     let spec = ClipSpec { action: first, seed: p.i64("seed") as u64, length: positive("length")?, bone_scale: p.f64("bone_scale") };
-    let mut stream = MotionStream::new(model, labels, spec, p.bool("loop") && plan.is_empty()).map_err(anyhow::Error::msg)?;
+    let mut stream = MotionStream::new(catalogue, spec, p.bool("loop") && plan.is_empty()).map_err(anyhow::Error::msg)?;
     let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
     let mut frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
     let mut grounded = false;
@@ -86,7 +84,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     // Stamps sent and not yet heard back from pace, oldest first.
     let mut in_flight = std::collections::VecDeque::new();
     let looped = p.bool("loop");
-    node.info(format!("streaming '{}' at {rate} Hz from {model_name}; valid actions: {}", stream.clip().spec.action, stream.labels().names().join(", ")));
+    node.info(format!("streaming '{}' at {rate} Hz; valid actions: {}", stream.clip().spec.action, stream.catalogue().action_names().join(", ")));
 
     let period = Duration::from_secs_f64(1.0 / rate);
     let mut ticks = interval(period);
@@ -134,7 +132,7 @@ pub async fn run(mut node: Node) -> Result<()> {
                 let ground = -ros::lowest_joint_height(stream.skeleton(), &frame);
                 frames.origin.z = if grounded { ros::follow_ground(frames.origin.z, ground, period.as_secs_f64()) } else { ground };
                 grounded = true;
-                let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &model_name, &stamp);
+                let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &stamp);
                 out.send(messages).await?;
                 body = new_body.or(body);
                 if let Some(pace) = pace.as_mut() {
@@ -200,7 +198,7 @@ struct FrameMessages {
 
 /// Built apart from the sending: the stream (libtorch) is not Sync, so it must not be borrowed
 /// across an await. Returns the new bone lengths when the body changed.
-fn frame_messages(stream: &MotionStream, frame: &Frame, frames: &Frames, body: Option<&[f64]>, rate: f64, model: &str, stamp: &Time) -> (FrameMessages, Option<Vec<f64>>) {
+fn frame_messages(stream: &MotionStream, frame: &Frame, frames: &Frames, body: Option<&[f64]>, rate: f64, stamp: &Time) -> (FrameMessages, Option<Vec<f64>>) {
     let skeleton = stream.skeleton();
     let (joints, tf) = ros::pose_messages(skeleton, frame, frames, stamp);
     let mut messages = FrameMessages { body: None, clip_info: None, joints, tf };
@@ -211,7 +209,9 @@ fn frame_messages(stream: &MotionStream, frame: &Frame, frames: &Frames, body: O
             messages.body = Some((description, ros::static_transforms(skeleton, &clip.bone_lengths, frames, stamp)));
             new_body = Some(clip.bone_lengths.clone());
         }
-        messages.clip_info = Some(ros::clip_info(skeleton, clip, frames, rate, model, stamp));
+        let (name, trained) = &stream.catalogue().models[clip.model];
+        let model = format!("{} ({name})", trained.options().variant);
+        messages.clip_info = Some(ros::clip_info(skeleton, clip, frames, rate, &model, stamp));
     }
     (messages, new_body)
 }

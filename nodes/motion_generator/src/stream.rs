@@ -4,12 +4,12 @@
 //! comes from the clip's seed, so a seed names the same motion in any process.
 
 use a2v_kinematics::Skeleton;
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use tch::{Device, Kind, Tensor};
 
-use crate::data::labels::LabelSet;
 use crate::data::synthetic::Rng;
-use crate::model::{Action2Motion, State};
+use crate::model::State;
+use crate::shipped::Catalogue;
 
 /// What a clip is: its action, seed, length and body.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,6 +25,8 @@ pub struct ClipSpec {
 pub struct ClipStart {
     pub id: u32,
     pub spec: ClipSpec,
+    /// The catalogue's model that makes it, and the action's class in that model.
+    pub model: usize,
     pub action_index: usize,
     pub bone_lengths: Vec<f64>,
     /// Began as a switch from the previous clip, not from rest.
@@ -45,15 +47,15 @@ pub struct Frame {
 /// A request to change what streams (the domain side of `action2video_msgs/ActionCommand`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Change {
-    /// Blend into `action` with the model's transition; the clip runs `length` more frames.
+    /// Blend into `action` with the model's transition; the clip runs `length` more frames. An
+    /// action of another model starts that model from rest where the body stands.
     Switch { action: String, length: Option<usize> },
     /// A fresh clip from rest; `seed` None takes the next of the stream's own seeds.
     Restart { action: String, seed: Option<u64>, length: Option<usize>, bone_scale: Option<f64> },
 }
 
 pub struct MotionStream {
-    model: Action2Motion,
-    labels: LabelSet,
+    catalogue: Catalogue,
     skeleton: Skeleton,
     looped: bool,
     clip: ClipStart,
@@ -66,22 +68,23 @@ pub struct MotionStream {
     step: usize,
     /// Frame within the current clip.
     index: usize,
-    /// Horizontal root offset, so a looping stream goes on from where the last clip ended.
+    /// Where the current run from rest stands and faces: the model's motion starts at its
+    /// origin facing +Z; a run that follows another starts where that one ended, facing its way.
     offset: Vector3<f64>,
-    last_root: Vector3<f64>,
+    heading: Rotation3<f64>,
+    last_pose: Vec<Vector3<f64>>,
     pending: Option<ClipStart>,
 }
 
 impl MotionStream {
     /// A stream of `spec`, looping into new clips (seeds spec.seed + 1, + 2, …) if `looped`.
-    pub fn new(model: Action2Motion, labels: LabelSet, spec: ClipSpec, looped: bool) -> Result<Self, String> {
+    pub fn new(catalogue: Catalogue, spec: ClipSpec, looped: bool) -> Result<Self, String> {
         let skeleton = Skeleton::humanact12();
-        let action_index = labels.index_of(&spec.action)?;
+        let (model, action_index) = catalogue.resolve(&spec.action)?;
         check_spec(&spec)?;
-        let clip = ClipStart { id: 0, bone_lengths: scaled(&skeleton, spec.bone_scale), spec, action_index, is_transition: false };
-        let state = model.initial_state(1, &lengths_tensor(&clip.bone_lengths));
+        let clip = ClipStart { id: 0, bone_lengths: scaled(&skeleton, spec.bone_scale), spec, model, action_index, is_transition: false };
+        let state = catalogue.models[model].1.model.initial_state(1, &lengths_tensor(&clip.bone_lengths));
         Ok(MotionStream {
-            labels,
             looped,
             next_seed: clip.spec.seed.wrapping_add(1),
             next_id: 1,
@@ -91,11 +94,12 @@ impl MotionStream {
             step: 0,
             index: 0,
             offset: Vector3::zeros(),
-            last_root: Vector3::zeros(),
+            heading: Rotation3::identity(),
+            last_pose: vec![],
             pending: Some(clip.clone()),
             clip,
             skeleton,
-            model,
+            catalogue,
         })
     }
 
@@ -107,8 +111,8 @@ impl MotionStream {
         &self.clip
     }
 
-    pub fn labels(&self) -> LabelSet {
-        self.labels
+    pub fn catalogue(&self) -> &Catalogue {
+        &self.catalogue
     }
 
     /// Applies a change from the next frame on; an unknown action or a bad length or scale is
@@ -116,19 +120,23 @@ impl MotionStream {
     pub fn change(&mut self, change: Change) -> Result<&ClipStart, String> {
         match change {
             Change::Switch { action, length } => {
-                let action_index = self.labels.index_of(&action)?;
+                let (model, action_index) = self.catalogue.resolve(&action)?;
                 let spec = ClipSpec { action, length: length.unwrap_or(self.clip.spec.length), ..self.clip.spec.clone() };
                 check_spec(&spec)?;
-                self.begin(ClipStart { id: 0, spec, action_index, bone_lengths: self.clip.bone_lengths.clone(), is_transition: true });
+                let transition = model == self.clip.model;
+                self.begin(ClipStart { id: 0, spec, model, action_index, bone_lengths: self.clip.bone_lengths.clone(), is_transition: transition });
+                if !transition {
+                    self.reset_model();
+                }
             }
             Change::Restart { action, seed, length, bone_scale } => {
-                let action_index = self.labels.index_of(&action)?;
+                let (model, action_index) = self.catalogue.resolve(&action)?;
                 let seed = seed.unwrap_or(self.next_seed);
                 let spec = ClipSpec { action, seed, length: length.unwrap_or(self.clip.spec.length), bone_scale: bone_scale.unwrap_or(self.clip.spec.bone_scale) };
                 check_spec(&spec)?;
                 self.next_seed = seed.wrapping_add(1);
                 let bone_lengths = scaled(&self.skeleton, spec.bone_scale);
-                self.begin(ClipStart { id: 0, spec, action_index, bone_lengths, is_transition: false });
+                self.begin(ClipStart { id: 0, spec, model, action_index, bone_lengths, is_transition: false });
                 self.rng = Rng::new(seed);
                 self.reset_model();
             }
@@ -158,14 +166,15 @@ impl MotionStream {
             self.change(restart).expect("the running clip's own spec is valid");
         }
         let _guard = tch::no_grad_guard();
-        let action = Tensor::from_slice(&[self.clip.action_index as i64]).one_hot(self.model.cfg.classes as i64).to_kind(Kind::Float);
-        let noise: Vec<f32> = (0..self.model.cfg.z).map(|_| self.rng.normal() as f32).collect();
-        let noise = Tensor::from_slice(&noise).reshape([1, self.model.cfg.z]);
-        let out = self.model.step(self.step, &self.previous, None, &action, &mut self.state, Some(&noise));
+        let model = &self.catalogue.models[self.clip.model].1.model;
+        let action = Tensor::from_slice(&[self.clip.action_index as i64]).one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
+        let noise: Vec<f32> = (0..model.cfg.z).map(|_| self.rng.normal() as f32).collect();
+        let noise = Tensor::from_slice(&noise).reshape([1, model.cfg.z]);
+        let out = model.step(self.step, &self.previous, None, &action, &mut self.state, Some(&noise));
         self.previous = out.joints.shallow_clone();
         let values: Vec<f32> = Vec::try_from(out.joints.flatten(0, -1)).expect("f32 pose");
-        let positions: Vec<Vector3<f64>> = values.chunks(3).map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64) + self.offset).collect();
-        self.last_root = positions[self.skeleton.root()];
+        let positions: Vec<Vector3<f64>> = values.chunks(3).map(|p| self.heading * Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64) + self.offset).collect();
+        self.last_pose = positions.clone();
         let frame = Frame { clip_id: self.clip.id, index: self.index, positions, started: self.pending.take() };
         self.step += 1;
         self.index += 1;
@@ -180,12 +189,16 @@ impl MotionStream {
         self.pending = Some(self.clip.clone());
     }
 
-    /// Back to rest: fresh recurrent state, the next clip placed under the last root.
+    /// Back to rest: fresh recurrent state, the next run placed under the last root and
+    /// facing the way the last pose faced.
     fn reset_model(&mut self) {
-        self.state = self.model.initial_state(1, &lengths_tensor(&self.clip.bone_lengths));
+        self.state = self.catalogue.models[self.clip.model].1.model.initial_state(1, &lengths_tensor(&self.clip.bone_lengths));
         self.previous = Tensor::zeros([1, 72], (Kind::Float, Device::Cpu));
         self.step = 0;
-        self.offset = Vector3::new(self.last_root.x, 0.0, self.last_root.z);
+        if let Some(root) = self.last_pose.get(self.skeleton.root()) {
+            self.offset = Vector3::new(root.x, 0.0, root.z);
+            self.heading = self.skeleton.facing_turn(&self.last_pose).inverse();
+        }
     }
 }
 
@@ -210,28 +223,39 @@ fn lengths_tensor(lengths: &[f64]) -> Tensor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{ModelConfig, Variant};
+    use crate::model::{Action2Motion, ModelConfig, Variant};
+    use crate::train::{CheckpointMeta, TrainOptions, Trained};
 
-    /// A stream over an untrained model whose weights are a copy of `weights` (if given), so
-    /// that streams compare equal whatever other tests do to libtorch's global generator.
-    fn stream_with(seed: u64, looped: bool, weights: Option<&tch::nn::VarStore>) -> (MotionStream, tch::nn::VarStore) {
+    /// An untrained model of HumanAct12's coarse actions, or of `actions`.
+    fn untrained(actions: Option<&[&str]>, weights: Option<&tch::nn::VarStore>) -> Trained {
+        let mut options = TrainOptions::paper(Variant::GlmiM, 1, 1);
+        if let Some(names) = actions {
+            options.actions = crate::data::Actions::new(names.iter().map(|n| n.to_string()).collect());
+        }
         let mut vs = tch::nn::VarStore::new(Device::Cpu);
-        let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, 12));
+        let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, options.actions().count()));
         if let Some(w) = weights {
             vs.copy(w).unwrap();
         }
-        let spec = ClipSpec { action: "walk".into(), seed, length: 5, bone_scale: 1.0 };
-        (MotionStream::new(model, LabelSet::Coarse, spec, looped).unwrap(), vs)
+        Trained { model, vs, meta: CheckpointMeta { iteration: 0, options, samples: 0, seconds: 0.0, sittings: vec![] } }
     }
 
-    fn stream(seed: u64, looped: bool) -> (MotionStream, tch::nn::VarStore) {
+    /// A stream over an untrained model whose weights are a copy of `weights` (if given), so
+    /// that streams compare equal whatever other tests do to libtorch's global generator.
+    fn stream_with(seed: u64, looped: bool, weights: Option<&tch::nn::VarStore>) -> MotionStream {
+        let spec = ClipSpec { action: "walk".into(), seed, length: 5, bone_scale: 1.0 };
+        MotionStream::new(Catalogue { models: vec![("test".into(), untrained(None, weights))] }, spec, looped).unwrap()
+    }
+
+    fn stream(seed: u64, looped: bool) -> MotionStream {
         stream_with(seed, looped, None)
     }
 
     #[test]
     fn a_seed_names_the_same_motion() {
-        let (mut a, va) = stream(3, false);
-        let ((mut b, _vb), (mut c, _vc)) = (stream_with(3, false, Some(&va)), stream_with(4, false, Some(&va)));
+        let mut a = stream(3, false);
+        let va = &a.catalogue.models[0].1.vs;
+        let (mut b, mut c) = (stream_with(3, false, Some(va)), stream_with(4, false, Some(va)));
         let (fa, fb, fc) = (a.next_frame().unwrap(), b.next_frame().unwrap(), c.next_frame().unwrap());
         assert_eq!(fa.positions, fb.positions);
         assert_ne!(fa.positions, fc.positions);
@@ -240,9 +264,9 @@ mod tests {
 
     #[test]
     fn clips_end_or_loop_into_new_clips() {
-        let (mut once, _v) = stream(1, false);
+        let mut once = stream(1, false);
         assert_eq!((0..8).filter_map(|_| once.next_frame()).count(), 5);
-        let (mut looping, _w) = stream(1, true);
+        let mut looping = stream(1, true);
         let frames: Vec<Frame> = (0..11).map(|_| looping.next_frame().unwrap()).collect();
         let starts: Vec<(usize, u64)> = frames.iter().enumerate().filter_map(|(i, f)| f.started.as_ref().map(|s| (i, s.spec.seed))).collect();
         assert_eq!(starts, [(0, 1), (5, 2), (10, 3)]);
@@ -251,7 +275,7 @@ mod tests {
 
     #[test]
     fn switches_keep_the_clip_going_and_unknown_actions_change_nothing() {
-        let (mut s, _v) = stream(1, false);
+        let mut s = stream(1, false);
         s.next_frame();
         let refusal = s.change(Change::Switch { action: "fly".into(), length: None }).unwrap_err();
         assert!(refusal.contains("unknown action 'fly'") && refusal.contains("walk, run"), "{refusal}");
@@ -261,5 +285,22 @@ mod tests {
         let f = s.next_frame().unwrap();
         assert_eq!((f.clip_id, f.index, f.started.map(|c| c.spec.seed)), (1, 0, Some(1)));
         assert!(s.change(Change::Restart { action: "walk".into(), seed: None, length: None, bone_scale: Some(0.0) }).is_err());
+    }
+
+    #[test]
+    fn actions_of_another_model_start_it_where_the_body_stands() {
+        let models = vec![("a".to_string(), untrained(None, None)), ("b".to_string(), untrained(Some(&["walk", "bow"]), None))];
+        let spec = ClipSpec { action: "sit".into(), seed: 1, length: 4, bone_scale: 1.0 };
+        let mut s = MotionStream::new(Catalogue { models }, spec, false).unwrap();
+        assert_eq!(s.catalogue().action_names().last().map(String::as_str), Some("bow"));
+        assert!(s.catalogue().action_names().contains(&"b/walk".to_string()));
+        let last = (0..4).filter_map(|_| s.next_frame()).last().unwrap();
+        let clip = s.change(Change::Switch { action: "bow".into(), length: Some(2) }).unwrap().clone();
+        assert!(!clip.is_transition && clip.model == 1 && clip.action_index == 1);
+        let first = s.next_frame().unwrap();
+        let (a, b) = (last.positions[0], first.positions[0]);
+        assert!((a.x - b.x).hypot(a.z - b.z) < 0.5, "the next model starts under the last root: {a:?} then {b:?}");
+        assert_eq!(s.change(Change::Switch { action: "b/walk".into(), length: None }).unwrap().model, 1);
+        assert_eq!(s.change(Change::Switch { action: "walk".into(), length: None }).unwrap().model, 0);
     }
 }

@@ -1,7 +1,13 @@
-//! Training action2motion: random 60-frame windows of the training clips, teacher forcing chosen
-//! per sequence, per-joint L2 reconstruction + λ_kl·KL(q‖p) (annealed linearly) + λ_align·‖V − V̂‖
-//! for GLMI, Adam; a progress bar with the loss terms and ETA, periodic safetensors checkpoints
-//! with resume, a CSV log and a PNG plot of the loss curves.
+//! Training action2motion as the paper and its release do: random 60-frame windows of the
+//! training clips; each sequence teacher-forced (fed the real previous poses) with probability
+//! p_tf, else fed its own outputs (gradients flow through what is fed back, as in the release);
+//! loss Σ_t [MSE_t + λ_kl·KL_t + λ_align·‖V − V̂‖] per sequence (MSE per coordinate, KL summed
+//! over z), λ_kl annealed linearly; Adam. A progress bar with the loss terms and ETA, periodic
+//! safetensors checkpoints with resume, and the totals of every sitting in `train.json`, a CSV
+//! log and a PNG plot of the loss curves.
+//!
+//! Teacher-forced sequences run in one pass over time (the GRUs over the whole sequence, the
+//! decoder over every frame at once); only the ones fed their own outputs step frame by frame.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -11,21 +17,26 @@ use serde::{Deserialize, Serialize};
 use tch::nn::{self, OptimizerConfig};
 use tch::{Device, Kind, Tensor};
 
-use crate::data::labels::LabelSet;
 use crate::data::synthetic::Rng;
-use crate::data::Clip;
+use crate::data::{Actions, Clip};
 use crate::model::{Action2Motion, ModelConfig, Variant};
 use a2v_kinematics::Skeleton;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct TrainOptions {
     pub variant: String,
+    pub dataset: String,
     pub labels: String,
+    /// The model's actions in class order (empty in checkpoints older than this field:
+    /// HumanAct12's, from `labels`).
+    #[serde(default)]
+    pub actions: Actions,
     pub iterations: usize,
     pub batch: usize,
     pub seed: u64,
     pub lr: f64,
     pub weight_decay: f64,
+    /// p_tf: the share of sequences fed the real previous poses; the others are fed their own.
     pub teacher_forcing: f64,
     pub kl_start: f64,
     pub kl_end: f64,
@@ -33,7 +44,6 @@ pub struct TrainOptions {
     #[serde(default)]
     pub align_loss: AlignLoss,
     pub checkpoint_every: usize,
-    pub dataset: String,
 }
 
 impl TrainOptions {
@@ -41,7 +51,9 @@ impl TrainOptions {
     pub fn paper(variant: Variant, iterations: usize, batch: usize) -> Self {
         TrainOptions {
             variant: variant.name().into(),
+            dataset: "synthetic".into(),
             labels: "coarse".into(),
+            actions: Actions::humanact12(false),
             iterations,
             batch,
             seed: 0,
@@ -51,14 +63,14 @@ impl TrainOptions {
             kl_start: 0.001,
             kl_end: 0.01,
             align: 10.0,
-            align_loss: AlignLoss::Norm,
+            align_loss: AlignLoss::Squared,
             checkpoint_every: 250,
-            dataset: "synthetic".into(),
         }
     }
 
-    pub fn label_set(&self) -> LabelSet {
-        if self.labels == "fine" { LabelSet::Fine } else { LabelSet::Coarse }
+    /// The model's actions (HumanAct12's for checkpoints that predate the list).
+    pub fn actions(&self) -> Actions {
+        if self.actions.names.is_empty() { Actions::humanact12(self.labels == "fine") } else { self.actions.clone() }
     }
 }
 
@@ -66,10 +78,13 @@ impl TrainOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AlignLoss {
-    /// ‖V − V̂‖₂, as the paper writes it.
-    #[default]
+    /// ‖V − V̂‖₂, as the paper writes it. Beside a per-coordinate squared error its gradient
+    /// keeps the same size however small the error, and at λ_align = 10 it outweighs the pose:
+    /// GLMI then cannot fit four windows it sees 300 times (a teacher-forced error of 0.0056 m²,
+    /// where the squared form reaches 0.0002).
     Norm,
-    /// ‖V − V̂‖₂², whose gradient fades as the velocity fits.
+    /// ‖V − V̂‖₂², a squared error like the reconstruction's.
+    #[default]
     Squared,
 }
 
@@ -90,15 +105,14 @@ pub struct MotionSet {
 }
 
 impl MotionSet {
-    pub fn new(clips: &[Clip], labels: LabelSet, length: usize) -> Self {
+    pub fn new(clips: &[Clip], length: usize) -> Self {
         let skeleton = Skeleton::humanact12();
         let clips = clips
             .iter()
             .map(|c| {
                 let flat: Vec<f32> = c.frames.iter().flatten().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
                 let lengths = skeleton.bone_lengths(&c.frames[0]).into_iter().map(|l| l as f32).collect();
-                let label = if labels == LabelSet::Fine { c.fine } else { c.coarse };
-                (flat, c.frames.len(), lengths, label)
+                (flat, c.frames.len(), lengths, c.label)
             })
             .collect();
         MotionSet { clips, length }
@@ -146,7 +160,7 @@ impl MotionSet {
     }
 }
 
-/// The loss terms of one batch.
+/// The loss terms of one batch; the logged figures are per step (the loss sums the steps).
 pub struct Losses {
     pub total: Tensor,
     pub reconstruction: f64,
@@ -154,64 +168,135 @@ pub struct Losses {
     pub align: f64,
 }
 
-/// Runs the model over a batch with teacher forcing, as in training.
-// The sums stay out-of-place additions: tch's `+=` is an in-place `add_`.
-#[allow(clippy::assign_op_pattern)]
-pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, labels: &Tensor, opts: &TrainOptions, kl_weight: f64) -> Losses {
-    let (b, t) = (poses.size()[0], poses.size()[1]);
-    let action = labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
-    let forced = Tensor::rand([b, 1], (Kind::Float, Device::Cpu)).lt(opts.teacher_forcing).to_kind(Kind::Float);
-    let mut state = model.initial_state(b, lengths);
-    let mut previous = Tensor::zeros([b, 72], (Kind::Float, Device::Cpu));
-    let (mut rec, mut kl, mut align) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
-    let mut previous_root = Tensor::zeros([b, 3], (Kind::Float, Device::Cpu));
-    for step in 0..t {
-        let real = poses.select(1, step);
-        let out = model.step(step as usize, &previous, Some(&real), &action, &mut state, None);
-        let diff = (&out.joints - &real).reshape([b, 24, 3]);
-        rec = rec + diff.pow_tensor_scalar(2).sum_dim_intlist(2, false, Kind::Float).mean(Kind::Float);
-        if let Some(k) = &out.kl {
-            kl = kl + k.mean(Kind::Float);
-        }
-        if let Some(v) = &out.velocity {
-            let root = real.narrow(1, 0, 3);
-            let squared = (v - (&root - &previous_root)).pow_tensor_scalar(2).sum_dim_intlist(1, false, Kind::Float);
-            align = align + if opts.align_loss == AlignLoss::Squared { squared.mean(Kind::Float) } else { squared.sqrt().mean(Kind::Float) };
-            previous_root = root;
-        }
-        previous = &forced * &real + (1.0 - &forced) * out.joints.detach();
-    }
-    let steps = t as f64;
-    let (rec, kl, align) = (rec / steps, kl / steps, align / steps);
-    let total = &rec + &kl * kl_weight + &align * opts.align;
-    Losses { reconstruction: rec.double_value(&[]), kl: kl.double_value(&[]), align: align.double_value(&[]), total }
+/// Each term summed over the steps and the sequences of one part of a batch.
+struct Sums {
+    rec: Tensor,
+    kl: Tensor,
+    align: Tensor,
 }
 
-#[derive(Serialize, Deserialize)]
-struct CheckpointMeta {
-    iteration: usize,
-    options: TrainOptions,
+/// Runs the model over a batch as in training: each sequence teacher-forced with probability
+/// `opts.teacher_forcing`, else fed its own outputs. `noise`: the posterior samples' ε
+/// `[B, T, z]` (None: drawn afresh).
+pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, labels: &Tensor, opts: &TrainOptions, kl_weight: f64, noise: Option<&Tensor>) -> Losses {
+    let (b, t) = (poses.size()[0], poses.size()[1]);
+    let action = labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
+    let forced = Tensor::rand([b], (Kind::Float, Device::Cpu)).lt(opts.teacher_forcing);
+    let mut parts = Vec::new();
+    for (mask, teacher_forced) in [(forced.shallow_clone(), true), (forced.logical_not(), false)] {
+        let rows = mask.nonzero().squeeze_dim(1);
+        if rows.size()[0] == 0 {
+            continue;
+        }
+        let pick = |x: &Tensor| x.index_select(0, &rows);
+        let (p, l, a, n) = (pick(poses), pick(lengths), pick(&action), noise.map(pick));
+        parts.push(if teacher_forced { forced_sums(model, &p, &l, &a, n.as_ref(), opts) } else { free_sums(model, &p, &l, &a, n.as_ref(), opts) });
+    }
+    let total = |f: fn(&Sums) -> &Tensor| parts.iter().map(f).fold(Tensor::from(0f32), |acc, x| acc + x) / b as f64;
+    let (rec, kl, align) = (total(|s| &s.rec), total(|s| &s.kl), total(|s| &s.align));
+    let loss = &rec + &kl * kl_weight + &align * opts.align;
+    let per_step = |x: &Tensor| x.double_value(&[]) / t as f64;
+    Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), total: loss }
+}
+
+/// The target velocities V_t = root_t − root_{t−1} (the root before the first frame at the
+/// origin, where every window starts), `[B, T, 3]`.
+fn root_velocities(poses: &Tensor) -> Tensor {
+    let root = poses.narrow(2, 0, 3);
+    let before = Tensor::cat(&[root.zeros_like().narrow(1, 0, 1), root.narrow(1, 0, root.size()[1] - 1)], 1);
+    root - before
+}
+
+fn align_term(velocity: &Tensor, target: &Tensor, opts: &TrainOptions) -> Tensor {
+    let squared = (velocity - target).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float);
+    if opts.align_loss == AlignLoss::Squared { squared.sum(Kind::Float) } else { squared.sqrt().sum(Kind::Float) }
+}
+
+fn forced_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>, opts: &TrainOptions) -> Sums {
+    let out = model.teacher_forced(poses, lengths, action, noise);
+    let zero = || Tensor::from(0f32);
+    Sums {
+        rec: (&out.joints - poses).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float),
+        kl: out.kl.map_or_else(zero, |k| k.sum(Kind::Float)),
+        align: out.velocity.map_or_else(zero, |v| align_term(&v, &root_velocities(poses), opts)),
+    }
+}
+
+// The sums stay out-of-place additions: tch's `+=` is an in-place `add_`.
+#[allow(clippy::assign_op_pattern)]
+fn free_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>, opts: &TrainOptions) -> Sums {
+    let (b, t) = (poses.size()[0], poses.size()[1]);
+    let posterior = model.posterior_sequence(poses, action, noise);
+    let targets = root_velocities(poses);
+    let mut state = model.initial_state(b, lengths);
+    let mut previous = Tensor::zeros([b, poses.size()[2]], (Kind::Float, Device::Cpu));
+    let (mut rec, mut kl, mut align) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
+    for step in 0..t {
+        let latent = posterior.as_ref().map(|(z, mu, logvar)| (z.select(1, step), mu.select(1, step), logvar.select(1, step)));
+        let out = model.step_with_latent(step as usize, &previous, action, latent.as_ref().map(|(z, m, l)| (z, m, l)), &mut state);
+        rec = rec + (&out.joints - poses.select(1, step)).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float);
+        if let Some(k) = &out.kl {
+            kl = kl + k.sum(Kind::Float);
+        }
+        if let Some(v) = &out.velocity {
+            align = align + align_term(v, &targets.select(1, step), opts);
+        }
+        previous = out.joints;
+    }
+    Sums { rec, kl, align }
+}
+
+/// Work done by one `a2v train` invocation, so a run made in several sittings says what it took.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Sitting {
+    pub command: String,
+    pub threads: i32,
+    pub from_iteration: usize,
+    pub to_iteration: usize,
+    pub seconds: f64,
+}
+
+/// What `train.json` holds: the options, where the run is, and how it got there.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CheckpointMeta {
+    pub iteration: usize,
+    pub options: TrainOptions,
+    /// Training windows seen so far (iterations × batch).
+    #[serde(default)]
+    pub samples: usize,
+    /// Training wall time so far, over every sitting.
+    #[serde(default)]
+    pub seconds: f64,
+    #[serde(default)]
+    pub sittings: Vec<Sitting>,
 }
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
-/// resuming from a checkpoint there if `resume`. When `stop()` turns true (Ctrl-C), saves a
-/// checkpoint of the iterations done so far and returns.
-pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool, stop: impl Fn() -> bool) -> Result<PathBuf> {
+/// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
+/// for the iteration count; Adam's moments start afresh). When `stop()` turns true (Ctrl-C),
+/// saves a checkpoint of the iterations done so far and returns. `command` and `threads` are
+/// recorded with the sitting.
+pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
     let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(out)?;
-    tch::manual_seed(opts.seed as i64);
-    let data = MotionSet::new(clips, opts.label_set(), 60);
-    let mut vs = nn::VarStore::new(Device::Cpu);
-    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, opts.label_set().count()));
     let weights = out.join("model.safetensors");
     let meta_path = out.join("train.json");
-    let mut start = 0;
+    let mut vs = nn::VarStore::new(Device::Cpu);
+    let mut meta = CheckpointMeta { iteration: 0, options: opts.clone(), samples: 0, seconds: 0.0, sittings: vec![] };
     if resume && weights.exists() {
-        vs.load(&weights).with_context(|| format!("cannot resume from {}", weights.display()))?;
-        let meta: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?)?;
-        start = meta.iteration;
+        let mut before: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?).with_context(|| format!("{} is not a checkpoint's train.json", meta_path.display()))?;
+        before.options.iterations = opts.iterations;
+        opts = before.options.clone();
+        meta = before;
     } else if weights.exists() {
         anyhow::bail!("{} already holds a checkpoint; pass --resume to continue it, or choose another --out", out.display());
+    }
+    let start = meta.iteration;
+    tch::manual_seed(opts.seed as i64 + start as i64);
+    let data = MotionSet::new(clips, 60);
+    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, opts.actions().count()));
+    if start > 0 {
+        vs.load(&weights).with_context(|| format!("cannot resume from {}", weights.display()))?;
     }
     let mut opt = nn::Adam { wd: opts.weight_decay, ..Default::default() }.build(&vs, opts.lr)?;
     let mut rng = Rng::new(opts.seed.wrapping_add(start as u64));
@@ -224,22 +309,32 @@ pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool, stop:
     let bar = crate::progress::bar(opts.iterations as u64);
     bar.set_position(start as u64);
     let clock = Instant::now();
+    let (seconds_before, sittings_before) = (meta.seconds, meta.sittings.clone());
+    let checkpoint = |meta: &mut CheckpointMeta, iteration: usize| -> Result<()> {
+        meta.iteration = iteration;
+        meta.samples = iteration * opts.batch;
+        meta.seconds = seconds_before + clock.elapsed().as_secs_f64();
+        meta.sittings = sittings_before.clone();
+        meta.sittings.push(Sitting { command: sitting.0.clone(), threads: sitting.1, from_iteration: start, to_iteration: iteration, seconds: clock.elapsed().as_secs_f64() });
+        save(&vs, &weights, &meta_path, meta)?;
+        crate::plot::loss_curves(&log_path, &out.join("losses.png"))
+    };
     for it in start..opts.iterations {
         let kl_weight = opts.kl_start + (opts.kl_end - opts.kl_start) * it as f64 / opts.iterations.max(1) as f64;
         let (poses, lengths, labels) = data.batch(&mut rng, opts.batch);
-        let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, kl_weight);
+        let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, kl_weight, None);
         opt.backward_step(&losses.total);
         {
             use std::io::Write;
-            writeln!(log, "{},{:.6},{:.6},{:.6},{:.6},{:.5},{:.1}", it + 1, losses.total.double_value(&[]), losses.reconstruction, losses.kl, losses.align, kl_weight, clock.elapsed().as_secs_f64())?;
+            let per_step = losses.total.double_value(&[]) / data.length as f64;
+            writeln!(log, "{},{per_step:.6},{:.6},{:.6},{:.6},{kl_weight:.5},{:.1}", it + 1, losses.reconstruction, losses.kl, losses.align, seconds_before + clock.elapsed().as_secs_f64())?;
         }
-        bar.set_message(format!("rec {:.4} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align));
+        bar.set_message(format!("rec {:.5} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align));
         bar.inc(1);
         crate::progress::log_line(&bar, 100);
         let stopping = stop();
         if (it + 1) % opts.checkpoint_every == 0 || it + 1 == opts.iterations || stopping {
-            save(&vs, &weights, &meta_path, it + 1, &opts)?;
-            crate::plot::loss_curves(&log_path, &out.join("losses.png"))?;
+            checkpoint(&mut meta, it + 1)?;
         }
         if stopping {
             bar.abandon_with_message(format!("stopped; checkpoint of iteration {} saved", it + 1));
@@ -250,35 +345,43 @@ pub fn train(clips: &[Clip], opts: TrainOptions, out: &Path, resume: bool, stop:
     Ok(weights)
 }
 
-fn save(vs: &nn::VarStore, weights: &Path, meta: &Path, iteration: usize, opts: &TrainOptions) -> Result<()> {
+fn save(vs: &nn::VarStore, weights: &Path, meta_path: &Path, meta: &CheckpointMeta) -> Result<()> {
     // Write then rename, so a run killed mid-save keeps its previous checkpoint.
     let tmp = weights.with_extension("tmp.safetensors");
     vs.save(&tmp)?;
     std::fs::rename(&tmp, weights)?;
-    std::fs::write(meta, serde_json::to_string_pretty(&CheckpointMeta { iteration, options: opts.clone() })?)?;
+    std::fs::write(meta_path, serde_json::to_string_pretty(meta)? + "\n")?;
     Ok(())
 }
 
+/// A trained model as it is used: the network, its variables, and what `train.json` says.
+pub struct Trained {
+    pub model: Action2Motion,
+    pub vs: nn::VarStore,
+    pub meta: CheckpointMeta,
+}
+
+impl Trained {
+    pub fn options(&self) -> &TrainOptions {
+        &self.meta.options
+    }
+}
+
 /// Loads a trained model from a checkpoint folder (or its model.safetensors).
-pub fn load(path: &Path) -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
+pub fn load(path: &Path) -> Result<Trained> {
     let dir = if path.is_dir() { path.to_owned() } else { path.parent().unwrap_or(Path::new(".")).to_owned() };
     let meta = std::fs::read_to_string(dir.join("train.json")).with_context(|| format!("no train.json in {}", dir.display()))?;
     let weights = std::fs::read(dir.join("model.safetensors")).with_context(|| format!("cannot read {}", dir.join("model.safetensors").display()))?;
     from_bytes(&meta, &weights).with_context(|| format!("cannot load the model in {}", dir.display()))
 }
 
-/// The shipped GLMI-M (models/glmi_m), built into the binary so that nodes need no files.
-pub fn load_shipped() -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
-    from_bytes(include_str!("../../../models/glmi_m/train.json"), include_bytes!("../../../models/glmi_m/model.safetensors"))
-}
-
-fn from_bytes(meta: &str, weights: &[u8]) -> Result<(Action2Motion, nn::VarStore, TrainOptions)> {
+pub(crate) fn from_bytes(meta: &str, weights: &[u8]) -> Result<Trained> {
     let meta: CheckpointMeta = serde_json::from_str(meta)?;
     let variant = Variant::parse(&meta.options.variant).map_err(anyhow::Error::msg)?;
     let vs = nn::VarStore::new(Device::Cpu);
-    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.label_set().count()));
+    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.actions().count()));
     fill_from_safetensors(&vs, weights)?;
-    Ok((model, vs, meta.options))
+    Ok(Trained { model, vs, meta })
 }
 
 /// Copies every variable of `vs` from a safetensors buffer of f32 tensors (tch reads safetensors

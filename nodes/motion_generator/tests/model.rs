@@ -1,19 +1,30 @@
-//! The model and its training loop on small data: every variant runs, the Lie decoders keep the
-//! body's bone lengths (plain does not have to), training fits a batch it sees repeatedly,
-//! checkpoints load as tch reads them, and the evaluation's classifier learns the actions.
+//! The model and its training loop on small data: every variant runs and starts near rest, the
+//! Lie decoders keep the body's bone lengths, the one-pass teacher-forced sequence is the
+//! step-by-step one, the loss is the paper's, every variant overfits a handful of clips,
+//! checkpoints load as tch reads them and resume, and the classifier learns the actions.
 
 use a2v_kinematics::Skeleton;
-use a2v_motion_generator::data::{labels::LabelSet, synthetic};
-use a2v_motion_generator::model::{Action2Motion, ModelConfig, Variant};
-use a2v_motion_generator::sample::{self, Request};
 use a2v_motion_generator::classifier::{self, Classifier};
+use a2v_motion_generator::data::{labels::coarse_of_fine, synthetic, Clip};
+use a2v_motion_generator::model::{gaussian_kl, Action2Motion, ModelConfig, Variant};
+use a2v_motion_generator::sample::{self, Request};
 use a2v_motion_generator::train::{self, batch_loss, MotionSet, TrainOptions};
 use tch::nn::{self, OptimizerConfig};
+use tch::{Kind, Tensor};
+
+/// Synthetic clips (fine action, sample) with coarse labels.
+fn clips(which: &[(usize, usize)]) -> Vec<Clip> {
+    which.iter().map(|&(f, s)| synthetic::one(synthetic::DEFAULT_SEED, f, s)).map(|c| Clip { label: coarse_of_fine(c.label), ..c }).collect()
+}
 
 fn small_set() -> MotionSet {
-    // Two clips of each of three actions, short windows.
-    let clips: Vec<_> = [(7, 0), (7, 1), (21, 0), (21, 1), (16, 0), (16, 1)].iter().map(|&(f, s)| synthetic::one(synthetic::DEFAULT_SEED, f, s)).collect();
-    MotionSet::new(&clips, LabelSet::Coarse, 12)
+    // Two clips of each of three actions (walk, sit, lift dumbbell), short windows.
+    MotionSet::new(&clips(&[(7, 0), (7, 1), (21, 0), (21, 1), (16, 0), (16, 1)]), 12)
+}
+
+fn fresh(variant: Variant) -> (Action2Motion, nn::VarStore) {
+    let vs = nn::VarStore::new(tch::Device::Cpu);
+    (Action2Motion::new(&vs.root(), ModelConfig::paper(variant, 12)), vs)
 }
 
 #[test]
@@ -34,12 +45,33 @@ fn every_variant_generates_motions_of_the_requested_shape() {
     tch::set_num_threads(1);
     tch::manual_seed(1);
     for variant in Variant::ALL {
-        let vs = nn::VarStore::new(tch::Device::Cpu);
-        let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, 12));
+        let (model, _vs) = fresh(variant);
         let request = Request::action(1, 15, Skeleton::humanact12().rest_lengths.clone());
         let motions = sample::generate(&model, &request, 3);
         assert_eq!((motions.len(), motions[0].len(), motions[0][0].len()), (3, 15, 24), "{variant:?}");
         assert!(motions.iter().flatten().flatten().all(|p| p.iter().all(|v| v.is_finite())));
+    }
+}
+
+/// The mean angle (radians) between each bone of `pose` and the bone at rest.
+fn mean_bend(skeleton: &Skeleton, pose: &[nalgebra::Vector3<f64>]) -> f64 {
+    let bones: Vec<usize> = (0..skeleton.len()).filter(|&j| skeleton.parents[j].is_some()).collect();
+    let angle = |j: usize| (pose[j] - pose[skeleton.parents[j].unwrap()]).angle(&skeleton.raw_offsets[j]);
+    bones.iter().map(|&j| angle(j)).sum::<f64>() / bones.len() as f64
+}
+
+#[test]
+fn lie_decoders_start_near_the_rest_pose() {
+    // With tch's default (Kaiming) weights the Lie head's tanh·π saturates and a fresh model's
+    // bones point anywhere (a mean bend of 1.6 rad, measured); PyTorch's starts at about 0.5.
+    tch::set_num_threads(1);
+    tch::manual_seed(7);
+    let skeleton = Skeleton::humanact12();
+    for variant in [Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
+        let (model, _vs) = fresh(variant);
+        let motions = sample::generate(&model, &Request::action(1, 10, skeleton.rest_lengths.clone()), 8);
+        let bend = motions.iter().flatten().map(|f| mean_bend(&skeleton, f)).sum::<f64>() / 80.0;
+        assert!(bend < 0.8, "{variant:?}: a fresh model bends its bones {bend:.2} rad from rest on average");
     }
 }
 
@@ -50,8 +82,7 @@ fn lie_decoders_keep_the_bone_lengths_they_are_given() {
     let skeleton = Skeleton::humanact12();
     let bones: Vec<f64> = skeleton.rest_lengths.iter().map(|l| l * 1.3).collect();
     for variant in [Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
-        let vs = nn::VarStore::new(tch::Device::Cpu);
-        let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, 12));
+        let (model, _vs) = fresh(variant);
         let motion = &sample::generate(&model, &Request::action(4, 10, bones.clone()), 1)[0];
         for frame in motion {
             for (measured, wanted) in skeleton.bone_lengths(frame).iter().zip(&bones) {
@@ -62,11 +93,118 @@ fn lie_decoders_keep_the_bone_lengths_they_are_given() {
 }
 
 #[test]
+fn the_one_pass_teacher_forced_sequence_is_the_step_by_step_one() {
+    tch::set_num_threads(1);
+    let data = small_set();
+    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(5), 4);
+    let action = labels.one_hot(12).to_kind(Kind::Float);
+    for variant in [Variant::Plain, Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
+        let (model, _vs) = fresh(variant);
+        let noise = Tensor::randn([4, 12, 30], (Kind::Float, tch::Device::Cpu));
+        let fused = model.teacher_forced(&poses, &lengths, &action, Some(&noise));
+        let (z, mu, logvar) = model.posterior_sequence(&poses, &action, Some(&noise)).unwrap();
+        let mut state = model.initial_state(4, &lengths);
+        let mut previous = Tensor::zeros([4, 72], (Kind::Float, tch::Device::Cpu));
+        for t in 0..12 {
+            let step = model.step_with_latent(t as usize, &previous, &action, Some((&z.select(1, t), &mu.select(1, t), &logvar.select(1, t))), &mut state);
+            let gap = (&step.joints - fused.joints.select(1, t)).abs().max().double_value(&[]);
+            assert!(gap < 1e-4, "{variant:?} step {t}: joints differ by {gap}");
+            let kl_gap = (step.kl.unwrap() - fused.kl.as_ref().unwrap().select(1, t)).abs().max().double_value(&[]);
+            assert!(kl_gap < 1e-4, "{variant:?} step {t}: KL differs by {kl_gap}");
+            if let (Some(v), Some(w)) = (&step.velocity, &fused.velocity) {
+                assert!((v - w.select(1, t)).abs().max().double_value(&[]) < 1e-5, "{variant:?} step {t}: velocity");
+            }
+            previous = poses.select(1, t);
+        }
+    }
+}
+
+#[test]
+fn the_loss_is_the_papers_sum_over_steps() {
+    // L = Σ_t [ mean-squared coordinate error_t + λ_kl·KL(q‖p)_t + λ_align·‖V_t − V̂_t‖ ], averaged
+    // over the sequences; every sequence teacher-forced here, so the one-pass outputs give it.
+    tch::set_num_threads(1);
+    let data = small_set();
+    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(8), 5);
+    let (model, _vs) = fresh(Variant::GlmiM);
+    let opts = TrainOptions { teacher_forcing: 1.0, align: 10.0, align_loss: train::AlignLoss::Norm, ..TrainOptions::paper(Variant::GlmiM, 1, 5) };
+    let noise = Tensor::randn([5, 12, 30], (Kind::Float, tch::Device::Cpu));
+    let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.004, Some(&noise));
+    let out = model.teacher_forced(&poses, &lengths, &labels.one_hot(12).to_kind(Kind::Float), Some(&noise));
+    let value = |t: Tensor| t.double_value(&[]);
+    let (b, t) = (5.0, 12.0);
+    let mse = value((&out.joints - &poses).pow_tensor_scalar(2).mean(Kind::Float)) * t;
+    let kl = value(out.kl.unwrap().sum(Kind::Float)) / b;
+    let root = poses.narrow(2, 0, 3);
+    let target = &root - Tensor::cat(&[root.zeros_like().narrow(1, 0, 1), root.narrow(1, 0, 11)], 1);
+    let align = value((out.velocity.unwrap() - target).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float).sqrt().sum(Kind::Float)) / b;
+    let expected = mse + 0.004 * kl + 10.0 * align;
+    let total = value(losses.total);
+    assert!((total - expected).abs() < 1e-4 * expected, "loss {total}, the paper's {expected}");
+    assert!((losses.reconstruction - mse / t).abs() < 1e-6 && (losses.kl - kl / t).abs() < 1e-4, "per-step figures");
+    // The KL term is the closed form for diagonal Gaussians.
+    let (mu_q, lv_q, mu_p, lv_p) = (Tensor::from_slice(&[0.5f32]), Tensor::from_slice(&[-1.0f32]), Tensor::from_slice(&[0.0f32]), Tensor::from_slice(&[0.3f32]));
+    let closed = 0.5 * (0.3 - -1.0 + ((-1.0f64).exp() + 0.25) / 0.3f64.exp() - 1.0);
+    assert!((value(gaussian_kl(&mu_q, &lv_q, &mu_p, &lv_p)) - closed).abs() < 1e-6);
+}
+
+#[test]
+fn every_variant_overfits_a_handful_of_clips() {
+    // Four windows seen again and again, fed their real poses: the teacher-forced error falls
+    // to near zero in a bounded number of steps (what a model that cannot learn never does).
+    tch::set_num_threads(1);
+    let data = small_set();
+    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(4), 4);
+    for variant in [Variant::Plain, Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
+        tch::manual_seed(4);
+        let (model, vs) = fresh(variant);
+        let opts = TrainOptions { teacher_forcing: 1.0, ..TrainOptions::paper(variant, 1, 4) };
+        let mut opt = nn::Adam::default().build(&vs, 3e-3).unwrap();
+        let first = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.0, None).reconstruction;
+        let mut last = first;
+        for _ in 0..400 {
+            let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.0, None);
+            opt.backward_step(&losses.total);
+            last = losses.reconstruction;
+        }
+        assert!(last < 1.5e-3 && last < first / 15.0, "{variant:?}: teacher-forced error {first:.5} → {last:.6} m² per coordinate");
+    }
+}
+
+#[test]
+fn checkpoints_load_as_tch_reads_them_and_resume() {
+    tch::set_num_threads(1);
+    let dir = std::env::temp_dir().join(format!("a2v-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let clips = clips(&[(7, 0), (7, 1), (7, 2), (7, 3)]);
+    let opts = TrainOptions { checkpoint_every: 2, ..TrainOptions::paper(Variant::Lie, 2, 2) };
+    train::train(&clips, opts.clone(), &dir, false, ("first".into(), 1), || false).unwrap();
+    let ours = train::load(&dir).unwrap();
+    assert_eq!((ours.options().variant.as_str(), ours.meta.iteration, ours.meta.samples), ("lie", 2, 4));
+    // tch's own safetensors reader on a model of the same shape.
+    let mut reference = nn::VarStore::new(tch::Device::Cpu);
+    let _m = Action2Motion::new(&reference.root(), ModelConfig::paper(Variant::Lie, 12));
+    reference.load(dir.join("model.safetensors")).unwrap();
+    let variables = ours.vs.variables();
+    for (name, tensor) in reference.variables() {
+        assert!(variables[&name].equal(&tensor), "{name} differs");
+    }
+    // A second run into the same folder is refused rather than overwriting it; --resume goes on.
+    let again = train::train(&clips, opts.clone(), &dir, false, ("again".into(), 1), || false);
+    assert!(again.unwrap_err().to_string().contains("--resume"));
+    train::train(&clips, TrainOptions { iterations: 4, ..opts }, &dir, true, ("second".into(), 2), || false).unwrap();
+    let resumed = train::load(&dir).unwrap().meta;
+    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len()), (4, 8, 2));
+    assert_eq!((resumed.sittings[1].command.as_str(), resumed.sittings[1].from_iteration, resumed.sittings[1].threads), ("second", 2, 2));
+    assert_eq!(std::fs::read_to_string(dir.join("losses.csv")).unwrap().lines().count(), 5);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn outpainting_keeps_the_given_prefix() {
     tch::set_num_threads(1);
     tch::manual_seed(3);
-    let vs = nn::VarStore::new(tch::Device::Cpu);
-    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, 12));
+    let (model, _vs) = fresh(Variant::GlmiM);
     let clip = &synthetic::one(synthetic::DEFAULT_SEED, 1, 4);
     let prefix: Vec<_> = clip.frames[..5].to_vec();
     let request = Request { prefix: prefix.clone(), ..Request::action(1, 12, Skeleton::humanact12().rest_lengths.clone()) };
@@ -75,51 +213,6 @@ fn outpainting_keeps_the_given_prefix() {
             assert!(got.iter().zip(given).all(|(a, b)| (a - b).norm() < 1e-5));
         }
     }
-}
-
-#[test]
-fn training_fits_a_repeated_batch() {
-    tch::set_num_threads(1);
-    tch::manual_seed(4);
-    let data = small_set();
-    let mut rng = synthetic::Rng::new(9);
-    let (poses, lengths, labels) = data.batch(&mut rng, 6);
-    let vs = nn::VarStore::new(tch::Device::Cpu);
-    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(Variant::GlmiM, 12));
-    let opts = TrainOptions { teacher_forcing: 1.0, ..TrainOptions::paper(Variant::GlmiM, 60, 6) };
-    let mut opt = nn::Adam::default().build(&vs, 2e-3).unwrap();
-    let first = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001).reconstruction;
-    let mut last = first;
-    for _ in 0..60 {
-        let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.001);
-        opt.backward_step(&losses.total);
-        last = losses.reconstruction;
-    }
-    assert!(last < first * 0.5, "reconstruction went from {first} to {last}");
-}
-
-#[test]
-fn checkpoints_load_as_tch_reads_them() {
-    tch::set_num_threads(1);
-    let dir = std::env::temp_dir().join(format!("a2v-ckpt-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let clips: Vec<_> = (0..4).map(|s| synthetic::one(synthetic::DEFAULT_SEED, 7, s)).collect();
-    let opts = TrainOptions { checkpoint_every: 2, ..TrainOptions::paper(Variant::Lie, 2, 2) };
-    train::train(&clips, opts, &dir, false, || false).unwrap();
-    let (_model, ours, options) = train::load(&dir).unwrap();
-    assert_eq!(options.variant, "lie");
-    // tch's own safetensors reader on a model of the same shape.
-    let mut reference = nn::VarStore::new(tch::Device::Cpu);
-    let _m = Action2Motion::new(&reference.root(), ModelConfig::paper(Variant::Lie, 12));
-    reference.load(dir.join("model.safetensors")).unwrap();
-    let ours = ours.variables();
-    for (name, tensor) in reference.variables() {
-        assert!(ours[&name].equal(&tensor), "{name} differs");
-    }
-    // A second run into the same folder is refused rather than overwriting it.
-    let again = train::train(&clips, TrainOptions::paper(Variant::Lie, 2, 2), &dir, false, || false);
-    assert!(again.unwrap_err().to_string().contains("--resume"));
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -141,3 +234,4 @@ fn the_classifier_learns_to_tell_actions_apart() {
     let accuracy = classifier::accuracy(&net, &data, &mut rng, 60);
     assert!(accuracy > 0.9, "three actions, accuracy {accuracy}");
 }
+

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use anyhow::{bail, Context as _, Result};
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 use a2v_kinematics::{fk, Skeleton};
 
@@ -90,32 +90,74 @@ impl Bvh {
         self.frames.len()
     }
 
+    /// The clip's length in seconds, from its first frame to its last.
+    pub fn duration(&self) -> f64 {
+        self.frames.len().saturating_sub(1) as f64 * self.frame_time
+    }
+
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// A joint's rest offset from its parent, in the file's units.
+    pub fn offset(&self, joint: usize) -> Vector3<f64> {
+        self.joints[joint].offset
+    }
+
     /// World positions of every BVH joint at `frame`, by name.
     pub fn positions(&self, frame: usize) -> HashMap<String, Vector3<f64>> {
-        let values = &self.frames[frame];
-        let mut at = 0;
+        self.joints.iter().zip(self.world(frame, frame, 0.0)).map(|(j, (_, t))| (j.name.clone(), t)).collect()
+    }
+
+    /// Every joint's world rotation and position at `time` (s), in joint order: between two
+    /// frames each joint's local rotation is interpolated on the sphere and its translation
+    /// linearly, so the bones keep their lengths at any time.
+    pub fn world_at(&self, time: f64) -> Vec<(Rotation3<f64>, Vector3<f64>)> {
+        let at = (time / self.frame_time).clamp(0.0, self.frames.len().saturating_sub(1) as f64);
+        let (a, w) = (at.floor() as usize, at.fract());
+        self.world(a, (a + 1).min(self.frames.len() - 1), w)
+    }
+
+    /// World transforms `w` of the way from frame `a` to frame `b`.
+    fn world(&self, a: usize, b: usize, w: f64) -> Vec<(Rotation3<f64>, Vector3<f64>)> {
+        let (local_a, local_b) = (self.local(a), self.local(b));
         let mut world: Vec<(Rotation3<f64>, Vector3<f64>)> = Vec::with_capacity(self.joints.len());
-        for joint in &self.joints {
+        for (j, joint) in self.joints.iter().enumerate() {
+            let ((ra, ta), (rb, tb)) = (local_a[j], local_b[j]);
+            let rotation = if w == 0.0 { ra } else { UnitQuaternion::from_rotation_matrix(&ra).slerp(&UnitQuaternion::from_rotation_matrix(&rb), w).to_rotation_matrix() };
+            let translation = ta.lerp(&tb, w);
             let (parent_r, parent_t) = joint.parent.map(|p| world[p]).unwrap_or((Rotation3::identity(), Vector3::zeros()));
-            let mut translation = joint.offset;
-            let mut rotation = Rotation3::identity();
-            for channel in &joint.channels {
-                let v = values[at];
-                at += 1;
-                match channel.as_str() {
-                    "Xposition" => translation.x = v,
-                    "Yposition" => translation.y = v,
-                    "Zposition" => translation.z = v,
-                    // Rotation channels apply in the order listed (intrinsic), in degrees.
-                    "Xrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::x_axis(), v.to_radians()),
-                    "Yrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::y_axis(), v.to_radians()),
-                    "Zrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::z_axis(), v.to_radians()),
-                    _ => {}
-                }
-            }
             world.push((parent_r * rotation, parent_t + parent_r * translation));
         }
-        self.joints.iter().zip(world).map(|(j, (_, t))| (j.name.clone(), t)).collect()
+        world
+    }
+
+    /// Each joint's rotation and translation relative to its parent at `frame`.
+    fn local(&self, frame: usize) -> Vec<(Rotation3<f64>, Vector3<f64>)> {
+        let values = &self.frames[frame];
+        let mut at = 0;
+        self.joints
+            .iter()
+            .map(|joint| {
+                let mut translation = joint.offset;
+                let mut rotation = Rotation3::identity();
+                for channel in &joint.channels {
+                    let v = values[at];
+                    at += 1;
+                    match channel.as_str() {
+                        "Xposition" => translation.x = v,
+                        "Yposition" => translation.y = v,
+                        "Zposition" => translation.z = v,
+                        // Rotation channels apply in the order listed (intrinsic), in degrees.
+                        "Xrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::x_axis(), v.to_radians()),
+                        "Yrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::y_axis(), v.to_radians()),
+                        "Zrotation" => rotation *= Rotation3::from_axis_angle(&Vector3::z_axis(), v.to_radians()),
+                        _ => {}
+                    }
+                }
+                (rotation, translation)
+            })
+            .collect()
     }
 }
 

@@ -1,4 +1,4 @@
-//! The HumanAct12 loader: one `.npy` of shape (T, 24, 3) joint positions per clip, the label in
+//! The HumanAct12 loader (fine labels): one `.npy` of shape (T, 24, 3) joint positions per clip, the label in
 //! the file name (`P01G01R01F0001T0064A0101.npy`: the 4 digits after `A`, coarse = first 2),
 //! positions made relative to the root at frame 0, as the release's loader does.
 
@@ -40,8 +40,8 @@ pub fn load_dir(dir: &Path) -> Result<Vec<Clip>> {
 
 pub fn load_file(path: &Path) -> Result<Clip> {
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
-    let (coarse, fine) = labels_from_name(&name)?;
-    Ok(Clip { name, coarse, fine, frames: read_frames(path)? })
+    let (_, fine) = labels_from_name(&name)?;
+    Ok(Clip { name, label: fine, frames: read_frames(path)? })
 }
 
 /// The frames of a (T, 24, 3) .npy motion, whatever its name, relative to the first root (as
@@ -84,8 +84,8 @@ mod tests {
         std::fs::write(dir.join("notes.txt"), "ignored").unwrap();
         let clips = load_dir(&dir).unwrap();
         assert_eq!(clips.len(), 2);
-        assert_eq!((clips[0].coarse, clips[0].frames.len()), (1, 3));
-        assert_eq!((clips[1].coarse, clips[1].fine), (5, 16));
+        assert_eq!((clips[0].label, clips[0].frames.len()), (7, 3));
+        assert_eq!(clips[1].label, 16);
         assert!((clips[1].frames[0][0]).norm() < 1e-6);
         assert!((clips[1].frames[4][3] - Vector3::new(4.0, 0.3, 0.0)).norm() < 1e-6);
         npy::write_f32(&dir.join("P01G01R01F0001T0005A0301.npy"), &[2, 3], &[0.0; 6]).unwrap();

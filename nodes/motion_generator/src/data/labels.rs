@@ -1,5 +1,8 @@
-//! HumanAct12's action labels: 12 coarse actions (class k ↔ code k+1) and 34 fine-grained ones,
-//! coded as in the dataset's file names (`A0101` = coarse 1, variant 1).
+//! Action labels: a dataset's action list, and HumanAct12's two levels, 12 coarse actions
+//! (class k ↔ code k+1) and 34 fine-grained ones, coded as in its file names (`A0101` = coarse
+//! 1, variant 1).
+
+use serde::{Deserialize, Serialize};
 
 /// Coarse actions in class order, with the names the node and command line accept.
 pub const COARSE: [&str; 12] = [
@@ -53,39 +56,41 @@ pub fn fine_index(code: u32) -> Option<usize> {
     FINE.iter().position(|(c, _)| *c == code)
 }
 
-/// Which label set a model is conditioned on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LabelSet {
-    Coarse,
-    Fine,
+/// The actions a dataset, and a model trained on it, knows: names in class order, and other
+/// names that mean one of them (a coarse HumanAct12 set also takes its fine names:
+/// `lift_dumbbell_left_hand` → `lift_dumbbell`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Actions {
+    pub names: Vec<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub aliases: Vec<(String, usize)>,
 }
 
-impl LabelSet {
-    pub fn names(self) -> Vec<&'static str> {
-        match self {
-            LabelSet::Coarse => COARSE.to_vec(),
-            LabelSet::Fine => FINE.iter().map(|(_, n)| *n).collect(),
-        }
+impl Actions {
+    pub fn new(names: Vec<String>) -> Self {
+        Actions { names, aliases: vec![] }
     }
 
-    pub fn count(self) -> usize {
-        match self {
-            LabelSet::Coarse => COARSE.len(),
-            LabelSet::Fine => FINE.len(),
+    /// HumanAct12's fine (34) or coarse (12) actions.
+    pub fn humanact12(fine: bool) -> Self {
+        if fine {
+            return Actions::new(FINE.iter().map(|(_, n)| n.to_string()).collect());
         }
+        let aliases = FINE.iter().enumerate().map(|(i, (_, n))| (n.to_string(), coarse_of_fine(i))).filter(|(n, c)| n != COARSE[*c]).collect();
+        Actions { names: COARSE.iter().map(|n| n.to_string()).collect(), aliases }
     }
 
-    /// The class of a name in this set, or an error listing the valid ones. The coarse set
-    /// also takes a fine name and gives its coarse action (`lift_dumbbell_left_hand` →
-    /// `lift_dumbbell`).
-    pub fn index_of(self, name: &str) -> Result<usize, String> {
-        let names = self.names();
-        let fine_as_coarse = || (self == LabelSet::Coarse).then(|| FINE.iter().position(|(_, n)| *n == name).map(coarse_of_fine)).flatten();
-        names
+    pub fn count(&self) -> usize {
+        self.names.len()
+    }
+
+    /// The class of a name, or an error listing the valid ones.
+    pub fn index_of(&self, name: &str) -> Result<usize, String> {
+        self.names
             .iter()
-            .position(|n| *n == name)
-            .or_else(fine_as_coarse)
-            .ok_or_else(|| format!("unknown action '{name}'; valid actions: {}", names.join(", ")))
+            .position(|n| n == name)
+            .or_else(|| self.aliases.iter().find(|(a, _)| a == name).map(|(_, c)| *c))
+            .ok_or_else(|| format!("unknown action '{name}'; valid actions: {}", self.names.join(", ")))
     }
 }
 
@@ -99,8 +104,10 @@ mod tests {
             let coarse = COARSE[coarse_of_fine(i)];
             assert!(name.starts_with(&coarse[..3]), "{code} {name} under {coarse}");
         }
-        assert_eq!(LabelSet::Coarse.index_of("sit"), Ok(6));
-        assert!(LabelSet::Coarse.index_of("fly").unwrap_err().contains("walk, run"));
-        assert_eq!(LabelSet::Coarse.index_of("lift_dumbbell_left_hand"), Ok(5));
+        let coarse = Actions::humanact12(false);
+        assert_eq!(coarse.index_of("sit"), Ok(6));
+        assert!(coarse.index_of("fly").unwrap_err().contains("walk, run"));
+        assert_eq!(coarse.index_of("lift_dumbbell_left_hand"), Ok(5));
+        assert_eq!(Actions::humanact12(true).index_of("lift_dumbbell_left_hand"), Ok(17));
     }
 }

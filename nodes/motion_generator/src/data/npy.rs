@@ -1,5 +1,6 @@
-//! NumPy `.npy` files (format 1.0–3.0) of little-endian float arrays in C order: what
-//! HumanAct12 ships one clip per file, and what `a2v generate` writes.
+//! NumPy `.npy` files (format 1.0–3.0) of little-endian float (and int16) arrays in C order:
+//! what HumanAct12 ships one clip per file, what `a2v generate` writes, and the body of a
+//! converted dataset (int16 millimetres).
 
 use std::io::Write;
 use std::path::Path;
@@ -34,10 +35,12 @@ pub fn parse(bytes: &[u8]) -> Result<Array> {
     };
     let header = std::str::from_utf8(bytes.get(start..start + header_len).context("truncated header")?)?;
     let descr = field(header, "descr").context("no descr")?;
-    let width = match descr.trim_matches(|c| c == '\'' || c == '"') {
+    let descr = descr.trim_matches(|c| c == '\'' || c == '"');
+    let width = match descr {
+        "<i2" => 2,
         "<f4" => 4,
         "<f8" => 8,
-        other => bail!("dtype {other} is not little-endian float32 or float64"),
+        other => bail!("dtype {other} is not little-endian int16, float32 or float64"),
     };
     if field(header, "fortran_order").is_some_and(|v| v.starts_with("True")) {
         bail!("Fortran-ordered arrays are not supported");
@@ -55,10 +58,10 @@ pub fn parse(bytes: &[u8]) -> Result<Array> {
     if body.len() < count * width {
         bail!("holds {} bytes of data, shape {shape:?} needs {}", body.len(), count * width);
     }
-    let data = if width == 4 {
-        body.chunks_exact(4).take(count).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect()
-    } else {
-        body.chunks_exact(8).take(count).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+    let data = match width {
+        2 => body.chunks_exact(2).take(count).map(|c| i16::from_le_bytes([c[0], c[1]]) as f64).collect(),
+        4 => body.chunks_exact(4).take(count).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect(),
+        _ => body.chunks_exact(8).take(count).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
     };
     Ok(Array { shape, data })
 }
@@ -73,22 +76,32 @@ fn field<'a>(header: &'a str, key: &str) -> Option<&'a str> {
 
 /// Writes a float32 array (format 1.0), as HumanAct12's files are.
 pub fn write_f32(path: &Path, shape: &[usize], data: &[f32]) -> Result<()> {
-    assert_eq!(shape.iter().product::<usize>(), data.len(), "shape and data disagree");
+    let body: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let bytes = encode(shape, "<f4", data.len(), &body);
+    std::fs::File::create(path).and_then(|mut f| f.write_all(&bytes)).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// An int16 array as .npy bytes (format 1.0).
+pub fn encode_i16(shape: &[usize], data: &[i16]) -> Vec<u8> {
+    let body: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    encode(shape, "<i2", data.len(), &body)
+}
+
+fn encode(shape: &[usize], descr: &str, count: usize, body: &[u8]) -> Vec<u8> {
+    assert_eq!(shape.iter().product::<usize>(), count, "shape and data disagree");
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_text = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_text}, }}");
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_text}, }}");
     // Pad so the data starts on a 64-byte boundary, ending the header with a newline.
     let total = 10 + header.len() + 1;
     header.push_str(&" ".repeat((64 - total % 64) % 64));
     header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + data.len() * 4);
+    let mut out = Vec::with_capacity(10 + header.len() + body.len());
     out.extend_from_slice(b"\x93NUMPY\x01\x00");
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::File::create(path).and_then(|mut f| f.write_all(&out)).with_context(|| format!("cannot write {}", path.display()))
+    out.extend_from_slice(body);
+    out
 }
 
 #[cfg(test)]
@@ -122,6 +135,8 @@ mod tests {
         let mut bad = bytes.clone();
         bad[at + 1] = b'i';
         assert!(parse(&bad).unwrap_err().to_string().contains("<i8"));
+        let ints = parse(&encode_i16(&[2, 2], &[-32768, 0, 7, 32767])).unwrap();
+        assert_eq!(ints, Array { shape: vec![2, 2], data: vec![-32768.0, 0.0, 7.0, 32767.0] });
         assert!(parse(&bytes[..bytes.len() - 8]).unwrap_err().to_string().contains("needs"));
     }
 }

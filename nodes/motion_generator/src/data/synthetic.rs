@@ -13,11 +13,11 @@ use std::f64::consts::PI;
 
 use nalgebra::{Rotation3, Unit, Vector3};
 
-use super::labels::{coarse_of_fine, FINE};
+use super::labels::FINE;
 use super::Clip;
 use a2v_kinematics::Skeleton;
 
-pub const FPS: f64 = 20.0;
+use super::FPS;
 /// Clips per fine action: 34 × 36 = 1224 clips, about HumanAct12's 1191.
 pub const CLIPS_PER_ACTION: usize = 36;
 /// The seed of the bundled dataset.
@@ -447,8 +447,7 @@ fn clip(skeleton: &Skeleton, fine: usize, sample: usize, rng: &mut Rng) -> Clip 
     let origin = positions[0][0];
     Clip {
         name: format!("synthetic_{name}_{sample:02}"),
-        coarse: coarse_of_fine(fine),
-        fine,
+        label: fine,
         frames: positions.into_iter().map(|f| f.into_iter().map(|p| p - origin).collect()).collect(),
     }
 }
@@ -505,7 +504,7 @@ mod tests {
     #[test]
     fn walking_moves_the_root_with_the_feet_planted() {
         let clips = dataset();
-        let walks: Vec<&Clip> = clips.iter().filter(|c| FINE[c.fine].0 == 201).collect();
+        let walks: Vec<&Clip> = clips.iter().filter(|c| FINE[c.label].0 == 201).collect();
         for c in &walks {
             let path: f64 = c.frames.windows(2).map(|w| (w[1][0] - w[0][0]).xz().norm()).sum();
             let travel = path / (c.frames.len() as f64 / FPS);
@@ -513,7 +512,7 @@ mod tests {
             assert!(planted_foot_speed(c) < 0.2, "{}: the stance foot slides", c.name);
         }
         // A sitting clip stays in place and ends lower than it starts.
-        let sit = clips.iter().find(|c| FINE[c.fine].0 == 701).unwrap();
+        let sit = clips.iter().find(|c| FINE[c.label].0 == 701).unwrap();
         // Sitting moves the pelvis back over the heels, not across the room.
         assert!((sit.frames.last().unwrap()[0] - sit.frames[0][0]).xz().norm() < 0.6);
         assert!(sit.frames.last().unwrap()[0].y < sit.frames[0][0].y - 0.2);
@@ -522,10 +521,10 @@ mod tests {
     #[test]
     fn jumps_leave_the_ground_and_drinking_brings_a_hand_to_the_head() {
         let clips = dataset();
-        let jump = clips.iter().find(|c| FINE[c.fine].0 == 402 && c.frames.len() > 60).unwrap();
+        let jump = clips.iter().find(|c| FINE[c.label].0 == 402 && c.frames.len() > 60).unwrap();
         let lowest: Vec<f64> = jump.frames.iter().map(|f| f.iter().map(|p| p.y).fold(f64::INFINITY, f64::min)).collect();
         assert!(lowest.iter().cloned().fold(f64::MIN, f64::max) - lowest[0] > 0.1, "feet leave the ground");
-        let drink = clips.iter().find(|c| FINE[c.fine].0 == 501).unwrap();
+        let drink = clips.iter().find(|c| FINE[c.label].0 == 501).unwrap();
         let closest = drink.frames.iter().map(|f| (f[23] - f[15]).norm()).fold(f64::INFINITY, f64::min);
         assert!(closest < 0.22, "right hand reaches {closest} m from the head");
         let far = drink.frames.iter().map(|f| (f[22] - f[15]).norm()).fold(f64::INFINITY, f64::min);

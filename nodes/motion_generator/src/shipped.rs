@@ -1,0 +1,80 @@
+//! The models built into the binary, so that the node and `a2v generate` need no files: a
+//! GLMI-M per shipped dataset. An action name picks the first model that knows it; `model/action`
+//! (`synthetic/walk`) picks one model's.
+
+use anyhow::{Context as _, Result};
+
+use crate::data::Actions;
+use crate::train::{self, Trained};
+
+/// A model built into the binary.
+pub struct Shipped {
+    /// The name that qualifies its actions, and the dataset it learned.
+    pub name: &'static str,
+    /// Where it lives in the source tree.
+    pub folder: &'static str,
+    meta: &'static str,
+    weights: &'static [u8],
+}
+
+pub const SHIPPED: [Shipped; 1] = [Shipped {
+    name: "synthetic",
+    folder: "models/synthetic/glmi_m",
+    meta: include_str!("../../../models/synthetic/glmi_m/train.json"),
+    weights: include_bytes!("../../../models/synthetic/glmi_m/model.safetensors"),
+}];
+
+impl Shipped {
+    pub fn load(&self) -> Result<Trained> {
+        train::from_bytes(self.meta, self.weights).with_context(|| format!("the built-in model {}", self.name))
+    }
+}
+
+/// Models, each with a name, that a motion is asked of by action.
+pub struct Catalogue {
+    pub models: Vec<(String, Trained)>,
+}
+
+impl Catalogue {
+    /// Every built-in model.
+    pub fn shipped() -> Result<Self> {
+        Ok(Catalogue { models: SHIPPED.iter().map(|s| Ok((s.name.to_owned(), s.load()?))).collect::<Result<_>>()? })
+    }
+
+    /// One model from a checkpoint folder, named after it.
+    pub fn folder(path: &std::path::Path) -> Result<Self> {
+        Ok(Catalogue { models: vec![(path.display().to_string(), train::load(path)?)] })
+    }
+
+    /// The model and class of an action: `name` in the first model that knows it, or
+    /// `model/name`. An unknown one is refused with every valid name.
+    pub fn resolve(&self, action: &str) -> Result<(usize, usize), String> {
+        let (only, name) = match action.split_once('/') {
+            Some((model, name)) if self.models.iter().any(|(m, _)| m == model) => (Some(model), name),
+            _ => (None, action),
+        };
+        self.models
+            .iter()
+            .enumerate()
+            .filter(|(_, (m, _))| only.is_none_or(|o| o == m))
+            .find_map(|(i, (_, t))| t.options().actions().index_of(name).ok().map(|class| (i, class)))
+            .ok_or_else(|| format!("unknown action '{action}'; valid actions: {}", self.action_names().join(", ")))
+    }
+
+    /// Every action by the name that reaches it: plain where the first model to know it is this
+    /// one, `model/name` where an earlier model has the same name.
+    pub fn action_names(&self) -> Vec<String> {
+        let mut names = Vec::new();
+        for (i, (model, trained)) in self.models.iter().enumerate() {
+            for name in &trained.options().actions().names {
+                let taken = self.models[..i].iter().any(|(_, t)| t.options().actions().index_of(name).is_ok());
+                names.push(if taken { format!("{model}/{name}") } else { name.clone() });
+            }
+        }
+        names
+    }
+
+    pub fn actions(&self, model: usize) -> Actions {
+        self.models[model].1.options().actions()
+    }
+}
