@@ -23,6 +23,9 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 pub enum AvatarCommand {
     /// Pose the body by a motion and draw every Nth frame from the front and the side.
     Pose(PoseArgs),
+    /// Real and generated side by side: per action, the body posed by a held-out motion capture
+    /// clip and by the built-in model's motion, every few frames, as one labelled sheet.
+    Compare(CompareArgs),
     /// Build a textured, rigged avatar (.glb) from one photo of a person standing facing the
     /// camera, and a preview PNG of it from the front, side and back.
     Build(BuildArgs),
@@ -75,7 +78,7 @@ pub struct PoseArgs {
     seed: i64,
     #[arg(long, default_value_t = 60)]
     length: usize,
-    /// Checkpoint folder of `a2v train`; empty uses the shipped GLMI-M.
+    /// Checkpoint folder of `a2v train`; empty uses the models built into this binary.
     #[arg(long, default_value = "")]
     model: String,
     #[arg(long, default_value_t = 10)]
@@ -92,9 +95,33 @@ pub struct PoseArgs {
     out: Option<PathBuf>,
 }
 
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// Actions of the built-in models that the motion capture also has.
+    #[arg(long, value_delimiter = ',', default_value = "walk,run,wave_right_hand,bow")]
+    actions: Vec<String>,
+    /// The dataset the real rows come from (held-out clips).
+    #[arg(long, default_value = "bandai_namco")]
+    dataset: String,
+    #[arg(long, default_value_t = 0)]
+    seed: i64,
+    /// Frames per motion (at 20 fps).
+    #[arg(long, default_value_t = 60)]
+    length: usize,
+    /// Every how many frames a body is drawn.
+    #[arg(long, default_value_t = 6)]
+    every: usize,
+    /// Height of each panel in pixels.
+    #[arg(long, default_value_t = 200)]
+    height: u32,
+    #[arg(long, default_value = "out/avatar/real_vs_generated.png")]
+    out: PathBuf,
+}
+
 pub fn run(command: AvatarCommand) -> Result<()> {
     match command {
         AvatarCommand::Pose(args) => pose(args),
+        AvatarCommand::Compare(args) => compare(args),
         AvatarCommand::Build(args) => build(args),
         AvatarCommand::Photo(args) => photo(args),
     }
@@ -146,9 +173,11 @@ pub(crate) fn rig_poses(skeleton: &Skeleton, body: &Body, motion: &[Vec<Vector3<
     let urdf = Urdf::parse(&urdf::to_urdf(skeleton, &skeleton.bone_lengths(&motion[0])))?;
     let retarget = Retarget::new(body, urdf.clone())?;
     let frame = |index: usize| Frame { clip_id: 0, index, positions: motion[index].clone(), started: None };
-    let frames = Frames { prefix: String::new(), world: "world".into(), origin: Vector3::new(0.0, 0.0, -motion_ros::lowest_joint_height(skeleton, &frame(0))) };
+    let mut frames = Frames { prefix: String::new(), world: "world".into(), origin: Vector3::zeros() };
+    let mut ground = motion_ros::Ground::default();
     (0..motion.len())
         .map(|i| {
+            frames.origin.z = ground.place(skeleton, &frame(i), 1.0 / a2v_motion_generator::data::FPS);
             let (joints, tf) = motion_ros::pose_messages(skeleton, &frame(i), &frames, &Default::default());
             let t = &tf.transforms[0].transform.translation;
             let positions = check_joint_state(&urdf, &joints.name, &joints.position).map_err(anyhow::Error::msg)?;
@@ -171,27 +200,58 @@ fn pose(args: PoseArgs) -> Result<()> {
         }
     };
     anyhow::ensure!(!motion.is_empty(), "the motion has no frames");
-    // Face the front camera (+x in ROS) at the first frame, as generated motions do.
-    let turn = skeleton.facing_turn(&motion[0]);
-    let motion: Vec<Vec<Vector3<f64>>> = motion.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect();
     let body = Body::load(&assets_dir()?, Resolution::parse(&args.resolution)?)?;
     let mut deformer = Deformer::new(&body, Method::parse(&args.deformation, args.arap_iterations)?, DEFAULT_TARGET_WEIGHT)?;
-    let colors = vec![[avatar_ros::UNTEXTURED.r, avatar_ros::UNTEXTURED.g, avatar_ros::UNTEXTURED.b]; body.positions.len()];
-    let frames: Vec<_> = motion.iter().step_by(args.every).cloned().collect();
-    let panels: Vec<_> = rig_poses(&skeleton, &body, &frames)?.iter().map(|pose| preview::views(deformer.deform(&body, pose), &body.triangles, &colors, &preview::FRONT_SIDE, args.height)).collect();
-    let width: u32 = panels.iter().map(|p| p.width()).sum();
-    let mut sheet = image::RgbImage::new(width, args.height);
-    let mut x = 0;
-    for p in &panels {
-        image::imageops::replace(&mut sheet, p, x as i64, 0);
-        x += p.width();
-    }
+    let sheet = body_row(&skeleton, &body, &mut deformer, &motion, args.every, args.height)?;
     let out = args.out.unwrap_or_else(|| PathBuf::from(format!("out/avatar/pose_{stem}.png")));
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir)?;
     }
     sheet.save(&out)?;
     println!("{}", out.display());
+    Ok(())
+}
+
+/// One labelled row of front and side views of the body posed by every `every`th frame.
+fn body_row(skeleton: &Skeleton, body: &Body, deformer: &mut Deformer, motion: &[Vec<Vector3<f64>>], every: usize, height: u32) -> Result<image::RgbImage> {
+    // Face the front camera (+x in ROS) at the first frame, as generated motions do.
+    let turn = skeleton.facing_turn(&motion[0]);
+    let motion: Vec<Vec<Vector3<f64>>> = motion.iter().map(|f| f.iter().map(|p| turn * p).collect()).collect();
+    let colors = vec![[avatar_ros::UNTEXTURED.r, avatar_ros::UNTEXTURED.g, avatar_ros::UNTEXTURED.b]; body.positions.len()];
+    let poses = rig_poses(skeleton, body, &motion)?;
+    let panels: Vec<_> = poses.iter().step_by(every).map(|pose| preview::views(deformer.deform(body, pose), &body.triangles, &colors, &preview::FRONT_SIDE, height)).collect();
+    let mut row = image::RgbImage::new(panels.iter().map(|p| p.width()).sum(), height);
+    let mut x = 0;
+    for p in &panels {
+        image::imageops::replace(&mut row, p, x as i64, 0);
+        x += p.width();
+    }
+    Ok(row)
+}
+
+fn compare(args: CompareArgs) -> Result<()> {
+    anyhow::ensure!(args.every > 0 && args.length > 0, "--every and --length must be positive");
+    let skeleton = Skeleton::humanact12();
+    let data = a2v_motion_generator::data::Dataset::load(&args.dataset, a2v_motion_generator::data::STORE_LABELS)?;
+    let catalogue = Catalogue::shipped()?;
+    let body = Body::load(&assets_dir()?, Resolution::NoToes)?;
+    let mut deformer = Deformer::new(&body, Method::Arap { iterations: 2 }, DEFAULT_TARGET_WEIGHT)?;
+    let mut rows = Vec::new();
+    for action in &args.actions {
+        let class = data.actions.index_of(action).map_err(|e| anyhow::anyhow!("{} (the {} dataset's)", e, args.dataset))?;
+        let clip = data.test.iter().find(|c| c.label == class).expect("every action has held-out clips");
+        let real: Vec<_> = clip.frames.iter().take(args.length).cloned().collect();
+        rows.push((format!("{action}: real, held-out {}", clip.name), body_row(&skeleton, &body, &mut deformer, &real, args.every, args.height)?));
+        let (model, index) = catalogue.resolve(action).map_err(anyhow::Error::msg)?;
+        tch::manual_seed(args.seed);
+        let generated = sample::generate(&catalogue.models[model].1.model, &sample::Request::action(index, args.length, skeleton.rest_lengths.clone()), 1).remove(0);
+        rows.push((format!("{action}: generated by {} (built-in), seed {}", catalogue.models[model].0, args.seed), body_row(&skeleton, &body, &mut deformer, &generated, args.every, args.height)?));
+    }
+    if let Some(dir) = args.out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    a2v_motion_generator::render::sheet(&rows).save(&args.out)?;
+    println!("{}", args.out.display());
     Ok(())
 }
 

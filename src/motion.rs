@@ -333,7 +333,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     let reference = train::MotionSet::new(&data.train, protocol.length);
     let held_out = train::MotionSet::new(&data.test, protocol.length);
     let rows = eval::evaluate(&net, &reference, &held_out, &models, &locomotion, &protocol);
-    let table = eval::table(&rows);
+    let classes: Vec<&str> = locomotion.iter().map(|&c| actions.names[c].as_str()).collect();
+    let table = format!("{}\n{}", eval::table(&rows), eval::gait_table(&rows, &classes));
     print!("{table}");
     eprintln!(
         "{} repetitions of {} motions per row on the {} dataset ({} labels), in {:.0} s",

@@ -23,3 +23,4 @@ pub mod texture;
 pub mod gltf;
 pub mod build;
 pub mod preview;
+pub mod posture;

@@ -5,6 +5,11 @@
 //! onto its skeleton segment; the pelvis takes the full orientation of the hips and spine.
 //! The rig keeps its own bone lengths. Bones no segment drives (fingers, toes, the head) turn
 //! with their parent. Nothing depends on the skeleton's rest pose.
+//!
+//! Heights scale by the legs' lengths, measured from the feet: the skeleton's joints are centres
+//! inside the body (a motion capture toe is 4 cm above the floor), so the body is placed where
+//! its lowest sole vertex stands as high above the ground as the skeleton's lowest joint does,
+//! scaled — on the floor while a foot is planted, in the air during a jump's flight.
 
 use std::collections::HashMap;
 
@@ -53,10 +58,10 @@ pub struct Retarget {
     /// The rig's rest pelvis frame (columns: left, forward, up); the rig stands upright, so its
     /// up is the world's (its pelvis bone leans back, and would tilt the body).
     rest_hips: Matrix3<f64>,
-    /// Avatar leg height over the skeleton's: the root's height above the ground scales by it.
+    /// Avatar leg height over the skeleton's: heights above the ground scale by it.
     scale: f64,
-    /// Height of the avatar's lowest driven joint above its soles.
-    foot_height: f64,
+    /// The vertices skinned mostly to the feet: the lowest of them is where the body stands.
+    soles: Vec<usize>,
 }
 
 /// An orthonormal frame from a left-pointing and an up-pointing vector.
@@ -91,11 +96,18 @@ impl Retarget {
         if skeleton_depth.is_nan() || skeleton_depth <= 0.0 {
             bail!("robot '{}' has no legs below its pelvis in its rest pose", urdf.name);
         }
-        Ok(Retarget { urdf, drives, rest_hips, scale: (bone("pelvis")?.head.z - foot_height) / skeleton_depth, foot_height })
+        let feet: Vec<usize> = ["foot_l", "ball_l", "foot_r", "ball_r"].iter().filter_map(|n| body.bone(n)).collect();
+        let soles: Vec<usize> = (0..body.positions.len())
+            .filter(|&v| body.skin[v].iter().max_by(|a, b| a.1.total_cmp(&b.1)).is_some_and(|(bone, _)| feet.contains(&(*bone as usize))))
+            .collect();
+        if soles.is_empty() {
+            bail!("the body's skin binds no vertex to its feet");
+        }
+        Ok(Retarget { urdf, drives, rest_hips, scale: (bone("pelvis")?.head.z - foot_height) / skeleton_depth, soles })
     }
 
     /// The rig pose for joint positions (JointState names → values) and the skeleton's root
-    /// link in the world (from /tf), the skeleton's lowest joint resting at z = 0.
+    /// link in the world (from /tf), whose ground is z = 0.
     pub fn pose(&self, body: &Body, positions: &HashMap<&str, f64>, root: &Isometry3<f64>) -> Pose {
         let links = self.urdf.link_poses(positions);
         let at = |link: &str| root.rotation * links[link].translation.vector;
@@ -119,10 +131,18 @@ impl Retarget {
         let root_bone = body.bones.iter().position(|b| b.parent.is_none()).unwrap_or(0);
         let pelvis = body.bone("pelvis").unwrap_or(root_bone);
         let world = root.translation.vector + at(HIPS.2);
-        let pelvis_at = Vector3::new(world.x, world.y, self.foot_height + self.scale * world.z);
         // The rig's root bone (weightless, unturned) keeps its rest offset from the pelvis.
-        let root_at = pelvis_at + (body.bones[root_bone].head - body.bones[pelvis].head);
-        Pose { rotations, root: root_at }
+        let mut pose = Pose { rotations, root: Vector3::new(world.x, world.y, 0.0) + (body.bones[root_bone].head - body.bones[pelvis].head) };
+        let lowest_joint = HUMANACT12.iter().map(|m| root.translation.vector.z + at(m.2).z).fold(f64::INFINITY, f64::min);
+        pose.root.z += self.scale * lowest_joint - self.lowest_sole(body, &pose);
+        pose
+    }
+
+    /// The height of the lowest foot vertex in `pose`, as linear blend skinning puts it.
+    fn lowest_sole(&self, body: &Body, pose: &Pose) -> f64 {
+        let transforms = crate::skin::bone_transforms(body, pose);
+        let at = |v: usize| body.skin[v].iter().map(|&(b, w)| (transforms[b as usize] * nalgebra::Point3::from(body.positions[v])).z * w as f64).sum::<f64>();
+        self.soles.iter().map(|&v| at(v)).fold(f64::INFINITY, f64::min)
     }
 }
 

@@ -7,8 +7,8 @@ use nalgebra::{DMatrix, DVector};
 use tch::{Kind, Tensor};
 
 use crate::classifier::Classifier;
+use crate::gait::{Gait, Motions};
 use crate::data::synthetic::Rng;
-use crate::data::FPS;
 use crate::model::Action2Motion;
 use crate::train::MotionSet;
 
@@ -36,7 +36,7 @@ pub struct Batch {
 }
 
 /// One repetition's figures for one method.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Scores {
     pub fid: f64,
     pub accuracy: f64,
@@ -44,6 +44,10 @@ pub struct Scores {
     pub multimodality: f64,
     /// Mean horizontal speed of a foot in ground contact (m/s), locomotion actions only.
     pub foot_skating: f64,
+    /// The largest change of a bone's length within a motion (m).
+    pub bone_spread: f64,
+    /// Root speed and cadence per locomotion class, in the order the classes were given.
+    pub gait: Vec<Option<Gait>>,
 }
 
 /// Scores `batch` against real reference features `reference` `[M, 30]`.
@@ -51,12 +55,15 @@ pub fn score(net: &Classifier, batch: &Batch, reference: &Tensor, locomotion: &[
     let (features, logits) = net.embed(&batch.poses);
     let labels: Vec<i64> = Vec::try_from(&batch.labels).expect("i64 labels");
     let features = to_matrix(&features);
+    let motions = Motions::new(&batch.poses);
     Scores {
         fid: fid(&to_matrix(reference), &features),
         accuracy: crate::classifier::share_correct(&logits, &batch.labels),
         diversity: diversity(&features, protocol.diversity_pairs, rng),
         multimodality: multimodality(&features, &labels, protocol.multimodality_pairs, rng),
-        foot_skating: foot_skating(&batch.poses, &labels, locomotion),
+        foot_skating: motions.foot_skating(&labels, locomotion),
+        bone_spread: motions.bone_spread(),
+        gait: locomotion.iter().map(|&c| motions.gait(&labels, c)).collect(),
     }
 }
 
@@ -122,42 +129,10 @@ pub fn multimodality(features: &DMatrix<f64>, labels: &[i64], pairs: usize, rng:
     per_class.iter().sum::<f64>() / per_class.len().max(1) as f64
 }
 
-/// Whether foot skating is measured on an action: walking, running and jumping of any kind.
+/// Whether foot skating and gait are measured on an action: walking, running and jumping of
+/// any kind.
 pub fn is_locomotion(action: &str) -> bool {
     ["walk", "run", "dash", "jump"].iter().any(|l| action.starts_with(l))
-}
-
-/// HumanAct12's feet, each as (ankle, toe): left (7, 10) and right (8, 11).
-const FEET: [[usize; 2]; 2] = [[7, 10], [8, 11]];
-/// The supporting foot counts as in contact while its lowest joint is within this height of the
-/// lowest any foot joint reaches in the motion.
-const CONTACT_HEIGHT: f64 = 0.05;
-
-/// Mean horizontal speed (m/s) of the supporting foot's ankle over the frame pairs where it is in
-/// contact in both, over the motions whose label is one of `locomotion`. The supporting foot is
-/// the one with the lower joint (ankle or toe); its ankle is what a planted foot holds still (the
-/// toe pivots about it as the foot rolls). Planted feet score zero, sliding feet their sliding
-/// speed; flight (both feet up) does not count. NaN when no motion qualifies.
-pub fn foot_skating(poses: &Tensor, labels: &[i64], locomotion: &[usize]) -> f64 {
-    let (n, t) = (poses.size()[0] as usize, poses.size()[1] as usize);
-    let values: Vec<f32> = Vec::try_from(poses.to_kind(Kind::Float).contiguous().flatten(0, -1)).expect("f32 tensor");
-    let at = |m: usize, f: usize, j: usize, axis: usize| values[((m * t + f) * 24 + j) * 3 + axis] as f64;
-    let (mut speed, mut pairs) = (0.0, 0usize);
-    for m in (0..n).filter(|&m| locomotion.contains(&(labels[m] as usize))) {
-        let low = |f: usize, side: usize| FEET[side].iter().map(|&j| at(m, f, j, 1)).fold(f64::INFINITY, f64::min);
-        let support = |f: usize| if low(f, 0) <= low(f, 1) { 0 } else { 1 };
-        let ground = (0..t).map(|f| low(f, support(f))).fold(f64::INFINITY, f64::min);
-        for f in 1..t {
-            let side = support(f);
-            if side == support(f - 1) && low(f, side) < ground + CONTACT_HEIGHT && low(f - 1, side) < ground + CONTACT_HEIGHT {
-                let ankle = FEET[side][0];
-                let (dx, dz) = (at(m, f, ankle, 0) - at(m, f - 1, ankle, 0), at(m, f, ankle, 2) - at(m, f - 1, ankle, 2));
-                speed += (dx * dx + dz * dz).sqrt() * FPS;
-                pairs += 1;
-            }
-        }
-    }
-    if pairs == 0 { f64::NAN } else { speed / pairs as f64 }
 }
 
 /// Mean and half-width of the 95 % confidence interval (normal approximation, as the paper).
@@ -211,16 +186,40 @@ pub fn evaluate(net: &Classifier, reference: &MotionSet, held_out: &MotionSet, m
 pub fn table(rows: &[(String, Vec<Scores>)]) -> String {
     let mut out = String::from("| method | FID ↓ | accuracy ↑ | diversity → | multimodality → | foot skating (m/s) ↓ |\n|---|---|---|---|---|---|\n");
     for (name, scores) in rows {
-        let cell = |f: fn(&Scores) -> f64| {
-            let (mean, half) = confidence(&scores.iter().map(f).collect::<Vec<_>>());
-            format!("{mean:.3} ± {half:.3}")
-        };
+        let cell = |f: fn(&Scores) -> f64| cell(&scores.iter().map(f).collect::<Vec<_>>());
         out += &format!(
             "| {name} | {} | {} | {} | {} | {} |\n",
             cell(|s| s.fid), cell(|s| s.accuracy), cell(|s| s.diversity), cell(|s| s.multimodality), cell(|s| s.foot_skating)
         );
     }
     out
+}
+
+/// How the motions move on the ground, per locomotion class (`classes`: their names, in the
+/// order evaluated): root speed and cadence, and the largest change of a bone's length.
+pub fn gait_table(rows: &[(String, Vec<Scores>)], classes: &[&str]) -> String {
+    let mut out = String::from("| method | bone length change (mm) ↓ |");
+    for class in classes {
+        out += &format!(" {class} speed (m/s) → | {class} cadence (steps/min) → |");
+    }
+    out += &format!("\n|---|---|{}\n", "---|---|".repeat(classes.len()));
+    for (name, scores) in rows {
+        out += &format!("| {name} | {:.1} |", 1000.0 * scores.iter().map(|s| s.bone_spread).fold(0.0, f64::max));
+        for c in 0..classes.len() {
+            let of = |f: fn(&Gait) -> f64| scores.iter().filter_map(|s| s.gait[c].as_ref().map(f)).collect::<Vec<_>>();
+            out += &format!(" {} | {} |", cell(&of(|g| g.speed)), cell(&of(|g| g.cadence)));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn cell(values: &[f64]) -> String {
+    if values.is_empty() {
+        return "–".into();
+    }
+    let (mean, half) = confidence(values);
+    format!("{mean:.3} ± {half:.3}")
 }
 
 #[cfg(test)]
@@ -255,22 +254,5 @@ mod tests {
         let clustered = DMatrix::from_fn(500, 3, |i, j| narrow[(i, j)] * 0.1 + if i % 2 == 0 { 10.0 } else { -10.0 });
         assert!(multimodality(&clustered, &labels, 20, &mut rng) < 0.3);
         assert!(diversity(&clustered, 200, &mut rng) > 5.0);
-    }
-
-    #[test]
-    fn foot_skating_is_zero_for_planted_feet_and_the_slide_speed_for_sliding_ones() {
-        let t = 10;
-        let mut planted = vec![0f32; t * 72];
-        let mut sliding = planted.clone();
-        for f in 0..t {
-            for joint in FEET.concat() {
-                sliding[(f * 24 + joint) * 3] = f as f32 * 0.05; // 5 cm a frame = 1 m/s at 20 fps
-                planted[(f * 24 + joint) * 3] = 0.3;
-            }
-        }
-        let poses = |v: &[f32]| Tensor::from_slice(v).reshape([1, t as i64, 72]);
-        assert_eq!(foot_skating(&poses(&planted), &[1], &[1]), 0.0);
-        assert!((foot_skating(&poses(&sliding), &[1], &[1]) - 1.0).abs() < 1e-5);
-        assert!(foot_skating(&poses(&sliding), &[0], &[1]).is_nan());
     }
 }

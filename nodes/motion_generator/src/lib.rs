@@ -4,6 +4,7 @@
 pub mod classifier;
 pub mod data;
 pub mod eval;
+pub mod gait;
 pub mod model;
 pub mod node;
 pub mod plot;

@@ -65,7 +65,7 @@ pub async fn run(mut node: Node) -> Result<()> {
     let mut stream = MotionStream::new(catalogue, spec, p.bool("loop") && plan.is_empty()).map_err(anyhow::Error::msg)?;
     let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
     let mut frames = Frames { prefix: p.str("frame_prefix").to_owned(), world: p.str("world_frame").to_owned(), origin };
-    let mut grounded = false;
+    let mut ground = ros::Ground::default();
     let out = Outputs {
         description: node.publisher("robot_description", qos::latched())?,
         joints: node.publisher("joint_states", qos::reliable())?,
@@ -126,12 +126,8 @@ pub async fn run(mut node: Node) -> Result<()> {
                     }
                     continue;
                 };
-                // Stand the stream's first pose on z = 0 (its lowest joint), so the skeleton walks
-                // on RViz's grid and bodies posed from it on the ground; then keep it there
-                // against the model's vertical root drift (GLMI integrates the root's velocity).
-                let ground = -ros::lowest_joint_height(stream.skeleton(), &frame);
-                frames.origin.z = if grounded { ros::follow_ground(frames.origin.z, ground, period.as_secs_f64()) } else { ground };
-                grounded = true;
+                // On the ground, so the skeleton walks on RViz's grid and bodies posed from it too.
+                frames.origin.z = ground.place(stream.skeleton(), &frame, period.as_secs_f64());
                 let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &stamp);
                 out.send(messages).await?;
                 body = new_body.or(body);

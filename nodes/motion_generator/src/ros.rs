@@ -58,6 +58,22 @@ pub fn lowest_joint_height(skeleton: &Skeleton, frame: &Frame) -> f64 {
     frame.positions.iter().map(|p| (skeleton.ros_from_skeleton * p).z).fold(f64::INFINITY, f64::min)
 }
 
+/// Where a stream stands vertically: its first pose's lowest joint on z = 0, then kept on the
+/// ground against the model's vertical drift (GLMI integrates the root's velocity), as
+/// [`follow_ground`] does.
+#[derive(Clone, Debug, Default)]
+pub struct Ground {
+    offset: Option<f64>,
+}
+
+impl Ground {
+    /// The vertical origin (ROS z) for `frame`, `dt` seconds after the last.
+    pub fn place(&mut self, skeleton: &Skeleton, frame: &Frame, dt: f64) -> f64 {
+        let ground = -lowest_joint_height(skeleton, frame);
+        *self.offset.insert(self.offset.map_or(ground, |offset| follow_ground(offset, ground, dt)))
+    }
+}
+
 /// How long a body may float before the ground comes up to meet it: long against a jump's
 /// flight (about 0.4 s keeps 80 % of its height), short against drift.
 pub const FLOAT_SECONDS: f64 = 2.0;
