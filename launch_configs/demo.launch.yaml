@@ -1,7 +1,8 @@
 # The demo graph, on embedded defaults: `a2v launch launch_configs/demo.launch.yaml`.
 #
-# action → motion → video, as the paper's pipeline: the motion generator (the shipped GLMI-M)
-# plays each action of `actions` in turn, one clip each, blending into the next; the avatar
+# action → motion → video, as the paper's pipeline: the motion generator (the built-in models:
+# the motion capture's GLMI-M, then the procedural set's) plays each action of `actions` in
+# turn, one clip each, blending into the next; the avatar
 # (the bundled one, built from assets/avatar/person.png) follows it as rigidly as possible;
 # the renderer draws it from the paper's four cameras with a spot and a directional light and
 # their shadows; the recorder writes every topic into a rosbag2 MCAP bag. The generator waits
@@ -12,11 +13,11 @@
 #   videos/           a video per view (MP4 where ffmpeg is installed, else GIF), and
 #                     videos/contact_sheet.png
 #
-#   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256
+#   a2v launch launch_configs/demo.launch.yaml out:=out/jump actions:=walk,jump size:=256   (jump: the procedural model)
 #   a2v launch launch_configs/demo.launch.yaml pace:= rate:=30 every_mesh:=false   (real time, 30 Hz)
 launch:
 - arg: {name: out, default: out/demo, description: "folder for the bag and the videos; its bag/ must not exist"}
-- arg: {name: actions, default: "walk,jump,boxing", description: "actions to play in turn, comma-separated"}
+- arg: {name: actions, default: "walk,run,wave_right_hand", description: "actions to play in turn, comma-separated (`a2v generate --list` names them)"}
 - arg: {name: length, default: "60", description: "frames per action (rate of them a second)"}
 - arg: {name: seed, default: "0", description: "seed of the first clip"}
 - arg: {name: size, default: "512", description: "width and height of each view, in pixels"}

@@ -1,6 +1,6 @@
 # Every action's skeleton, side by side: `a2v launch launch_configs/skeletons.launch.yaml`.
 #
-# One motion generator per HumanAct12 action (the shipped GLMI-M, built into the binary) streams
+# One motion generator per action of the motion capture model built into the binary streams
 # joint states, tf and URDFs side by side; the recorder writes every topic of the graph, /rosout
 # included, into a new rosbag2 MCAP bag, for RViz or Foxglove.
 launch:

@@ -283,6 +283,11 @@ async fn run(cli: Cli) -> Result<()> {
                 for p in (k.params)() {
                     println!("    {:<18} {:<14} default {:<10} {}", p.name, a2v_graph::params::type_name(&p.default), show(&p.default), p.description);
                 }
+                if k.exec == "motion_generator" {
+                    let catalogue = a2v_motion_generator::shipped::Catalogue::shipped()?;
+                    let models: Vec<&str> = catalogue.models.iter().map(|(name, _)| name.as_str()).collect();
+                    println!("    actions of the built-in models ({}): {}", models.join(", then "), catalogue.action_names().join(", "));
+                }
             }
             Ok(())
         }

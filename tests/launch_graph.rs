@@ -78,7 +78,7 @@ fn skeletons_graph_records_a_stream_of_every_action() {
         .unwrap();
     assert!(run.status.success(), "launch failed: {}", String::from_utf8_lossy(&run.stderr));
     let recorded = read_with_peers(&out_bag);
-    for action in ["warm_up", "walk", "run", "jump", "drink", "lift_dumbbell", "sit", "eat", "turn_steering_wheel", "phone", "boxing", "throw"] {
+    for action in ["walk", "walk_turn_left", "walk_turn_right", "run", "wave_both_hands", "wave_left_hand", "wave_right_hand", "raise_up_both_hands", "raise_up_left_hand", "raise_up_right_hand", "bow", "bye", "byebye", "dash", "guide", "walk_back", "walk_left", "walk_right"] {
         let joints = values_on(&recorded, &format!("/{action}/joint_states"));
         assert!(joints.len() >= 40, "/{action}/joint_states: {} messages in 5 s at 20 Hz", joints.len());
         let clips = values_on(&recorded, &format!("/{action}/clip_info"));
@@ -87,7 +87,7 @@ fn skeletons_graph_records_a_stream_of_every_action() {
     }
     let tf = values_on(&recorded, "/tf");
     let frames: std::collections::BTreeSet<&str> = tf.iter().flat_map(|m| m["transforms"].as_array().unwrap()).map(|t| t["child_frame_id"].as_str().unwrap()).collect();
-    assert!(frames.contains("walk/base_link") && frames.contains("throw/left_knee_x_link"), "tf frames are prefixed per action");
+    assert!(frames.contains("walk/base_link") && frames.contains("bow/left_knee_x_link"), "tf frames are prefixed per action");
 }
 
 const VIEWS: [&str; 4] = ["front", "left", "back", "right"];

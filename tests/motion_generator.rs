@@ -33,7 +33,7 @@ fn streams_joint_states_and_takes_commands_from_cyclone() {
     let mut commander = python_command("cyclone_peer.py", domain).args(["pub", "--timeout", "20"]).stdin(Stdio::piped()).spawn().unwrap();
     {
         let mut stdin = commander.stdin.take().unwrap();
-        for action in ["fly", "sit"] {
+        for action in ["fly", "run"] {
             let command = serde_json::json!({"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}, "mode": 0, "action": action, "seed": -1, "length": 0, "bone_scale": 0.0});
             writeln!(stdin, "{}", serde_json::json!({"topic": "/a2v/command", "type": "action2video_msgs/msg/ActionCommand", "value": command})).unwrap();
         }
@@ -65,12 +65,14 @@ fn streams_joint_states_and_takes_commands_from_cyclone() {
     assert!(joints.iter().all(|j| j["position"].as_array().unwrap().iter().all(|a| a.as_f64().unwrap().is_finite())));
 
     let refusal = on("/rosout").into_iter().find(|l| l["msg"].as_str().unwrap().contains("unknown action 'fly'")).expect("the refusal on /rosout");
-    assert!(refusal["msg"].as_str().unwrap().contains("valid actions: warm_up, walk"), "{refusal}");
+    // Every action of both built-in models: the motion capture's, then the procedural set's.
+    let listed = refusal["msg"].as_str().unwrap();
+    assert!(listed.contains("valid actions: walk, walk_turn_left") && listed.contains("bow") && listed.contains("synthetic/walk") && listed.contains("lift_dumbbell"), "{refusal}");
     assert_eq!(refusal["level"], 40, "logged as an error");
 
     let clips = on("/clip_info");
     let last = clips.last().expect("clip announcements");
-    assert_eq!((last["action"].as_str(), last["is_transition"].as_bool(), last["seed"].as_u64()), (Some("sit"), Some(true), Some(5)));
+    assert_eq!((last["action"].as_str(), last["is_transition"].as_bool(), last["seed"].as_u64()), (Some("run"), Some(true), Some(5)));
     assert_eq!(last["joint_names"].as_array().unwrap().len(), 69);
     // The stream went on through the refusal and the switch.
     assert!(joints.iter().any(|j| stamp(j) > stamp(last)), "no joint states after the switch");

@@ -12,7 +12,8 @@ use a2v_avatar::{gltf, node::BUNDLED};
 use a2v_kinematics::{urdf, Skeleton};
 use a2v_motion_generator::data::{Dataset, Motion, FPS};
 use a2v_motion_generator::ros::{self, Frames, Ground};
-use a2v_motion_generator::stream::Frame;
+use a2v_motion_generator::shipped::Catalogue;
+use a2v_motion_generator::stream::{ClipSpec, Frame, MotionStream};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Quaternion, Vector3};
 
 /// Every frame of `motion` on the bundled avatar, read as postures.
@@ -78,4 +79,25 @@ fn held_out_motion_capture_walks_and_runs_on_the_ground_facing_ahead() {
     }
     let running = judge("held-out run", &real(&data, "run", 8, 200), 0.6);
     eprintln!("held-out runs have a foot on the ground in {:.0} % of frames", running * 100.0);
+}
+
+/// `count` streams of the built-in models' `action`, `length` frames each, as the node makes them.
+fn generated(action: &str, count: usize, length: usize) -> Vec<Motion> {
+    tch::set_num_threads(1);
+    (0..count as u64)
+        .map(|seed| {
+            let spec = ClipSpec { action: action.into(), seed, length, bone_scale: 1.0 };
+            let mut stream = MotionStream::new(Catalogue::shipped().unwrap(), spec, false).unwrap();
+            std::iter::from_fn(|| stream.next_frame()).map(|f| f.positions).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_built_in_models_walk_and_run_on_the_ground_facing_ahead() {
+    for action in ["walk", "walk_turn_left", "walk_turn_right"] {
+        judge(&format!("generated {action}"), &generated(action, 6, 120), 0.9);
+    }
+    let running = judge("generated run", &generated("run", 8, 120), 0.6);
+    eprintln!("generated runs have a foot on the ground in {:.0} % of frames", running * 100.0);
 }

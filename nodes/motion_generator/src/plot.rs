@@ -18,7 +18,7 @@ const INK: Rgb<u8> = Rgb([60, 60, 60]);
 pub fn loss_curves(csv: &Path, png: &Path) -> Result<()> {
     let text = std::fs::read_to_string(csv)?;
     let rows: Vec<Vec<f64>> = text.lines().skip(1).filter_map(|l| l.split(',').map(|v| v.parse().ok()).collect()).collect();
-    let columns = [(2, "reconstruction (m2 per joint)", Rgb([31, 119, 180])), (3, "kl", Rgb([214, 39, 40])), (4, "align (m per frame)", Rgb([44, 160, 44]))];
+    let columns = [(2, "reconstruction (m2 per coordinate and step)", Rgb([31, 119, 180])), (3, "kl per step", Rgb([214, 39, 40])), (4, "align per step (m2, or m for the norm)", Rgb([44, 160, 44]))];
     let mut img = RgbImage::from_pixel(W, H * columns.len() as u32, Rgb([255, 255, 255]));
     let plot_w = (W - LEFT - 20) as f64;
     for (panel, (col, name, colour)) in columns.iter().enumerate() {

@@ -1,5 +1,7 @@
-//! The models built into the binary, so that the node and `a2v generate` need no files: a
-//! GLMI-M per shipped dataset. An action name picks the first model that knows it; `model/action`
+//! The models built into the binary, so that the node and `a2v generate` need no files: the
+//! motion capture's GLMI-M (trained on CC BY-NC 4.0 data, and so derived from it) and the
+//! procedural set's w/ Lie model (the variant that evaluates best on that set at an equal
+//! budget, docs/RESULTS.md). An action name picks the first model that knows it; `model/action`
 //! (`synthetic/walk`) picks one model's.
 
 use anyhow::{Context as _, Result};
@@ -17,12 +19,21 @@ pub struct Shipped {
     weights: &'static [u8],
 }
 
-pub const SHIPPED: [Shipped; 1] = [Shipped {
-    name: "synthetic",
-    folder: "models/synthetic/glmi_m",
-    meta: include_str!("../../../models/synthetic/glmi_m/train.json"),
-    weights: include_bytes!("../../../models/synthetic/glmi_m/model.safetensors"),
-}];
+/// The motion capture's model first (its actions are the plain names), then the procedural one's.
+pub const SHIPPED: [Shipped; 2] = [
+    Shipped {
+        name: "bandai_namco",
+        folder: "models/bandai_namco/glmi_m",
+        meta: include_str!("../../../models/bandai_namco/glmi_m/train.json"),
+        weights: include_bytes!("../../../models/bandai_namco/glmi_m/model.safetensors"),
+    },
+    Shipped {
+        name: "synthetic",
+        folder: "models/synthetic/lie",
+        meta: include_str!("../../../models/synthetic/lie/train.json"),
+        weights: include_bytes!("../../../models/synthetic/lie/model.safetensors"),
+    },
+];
 
 impl Shipped {
     pub fn load(&self) -> Result<Trained> {
