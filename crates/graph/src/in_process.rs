@@ -154,6 +154,26 @@ impl Reader {
     }
 }
 
+/// A writer of this process as discovery would describe it.
+pub struct LocalWriter {
+    pub guid: GUID,
+    /// The DDS topic name, `rt/...`.
+    pub topic: String,
+    /// The DDS type name, `pkg::msg::dds_::Name_`.
+    pub dds_type_name: String,
+    pub offered: QosPolicies,
+}
+
+/// This process's live writers. A recorder in the process finds them here without waiting on
+/// discovery, which on one host reaches only as many participants as RustDDS announces itself
+/// to (12 slots): a launch of more nodes than that is still recorded whole.
+pub fn local_writers() -> Vec<LocalWriter> {
+    Registry::lock()
+        .writers()
+        .filter_map(|w| Some(LocalWriter { guid: w.guid, topic: w.topic.clone(), dds_type_name: a2v_msgs::dds_type_name(w.type_name)?, offered: w.offered.clone() }))
+        .collect()
+}
+
 /// Whether `guid` names a live writer of this process.
 pub fn is_local(guid: GUID) -> bool {
     Registry::lock().writers().any(|w| w.guid == guid)

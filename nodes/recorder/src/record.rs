@@ -9,7 +9,8 @@ use std::sync::mpsc::SyncSender;
 use std::sync::Arc;
 use std::time::Duration;
 
-use a2v_graph::{in_process, Shutdown};
+use a2v_graph::in_process::{self, LocalWriter};
+use a2v_graph::Shutdown;
 use anyhow::{Context as _, Result};
 use futures::StreamExt;
 use ros2_client::{
@@ -78,18 +79,22 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
             _ = shutdown.requested() => break,
             _ = poll.tick() => {}
         }
-        for writer in participant.discovered_writers() {
-            let data = &writer.publication_topic_data;
-            let Some(topic) = data.topic_name.strip_prefix("rt").filter(|t| t.starts_with('/')) else { continue };
-            let Some(type_name) = a2v_msgs::ros_type_name(&data.type_name) else { continue };
+        // This process's writers come from its registry, the others' from discovery.
+        let discovered = participant.discovered_writers().into_iter().map(|w| {
+            let data = w.publication_topic_data;
+            LocalWriter { guid: w.writer_proxy.remote_writer_guid, offered: data.qos(), topic: data.topic_name, dds_type_name: data.type_name }
+        });
+        for writer in in_process::local_writers().into_iter().chain(discovered) {
+            let Some(topic) = writer.topic.strip_prefix("rt").filter(|t| t.starts_with('/')) else { continue };
+            let Some(type_name) = a2v_msgs::ros_type_name(&writer.dds_type_name) else { continue };
             let included = if options.topics.is_empty() { options.all } else { wanted.contains(topic) };
-            let guid = writer.writer_proxy.remote_writer_guid;
+            let guid = writer.guid;
             // A writer of this process is tapped; any other is heard over DDS.
             let local = in_process::is_local(guid);
             if !included || (local && tapped.contains(&guid)) || (!local && over_dds.contains(topic)) {
                 continue;
             }
-            let offered = offered_profile(&data.qos());
+            let offered = offered_profile(&writer.offered);
             if recorded.insert(topic.to_owned()) {
                 if a2v_msgs::definition::full_definition(&type_name).is_none() {
                     log(format!("no message definition for {type_name}: {topic} is recorded with an empty schema"));
@@ -107,7 +112,7 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
                 continue;
             }
             over_dds.insert(topic.to_owned());
-            let dds_topic = participant.create_topic(data.topic_name.clone(), data.type_name.clone(), &QosPolicies::from(&offered), TopicKind::NoKey)?;
+            let dds_topic = participant.create_topic(writer.topic.clone(), writer.dds_type_name.clone(), &QosPolicies::from(&offered), TopicKind::NoKey)?;
             let mut reader_qos = offered.clone();
             reader_qos.history = History::KeepLast { depth: 1000 };
             let reader = subscriber
