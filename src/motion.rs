@@ -82,7 +82,12 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
     anyhow::ensure!((0.0..=1.0).contains(&args.teacher_forcing), "--teacher-forcing {} is not a share in 0..1", args.teacher_forcing);
     anyhow::ensure!(args.checkpoint_every > 0 && args.batch > 0, "--batch and --checkpoint-every must be positive");
-    let data = args.data.load()?;
+    // A resumed run goes on with its own data and options; only --iterations is taken.
+    let before = (args.resume && args.out.join("train.json").exists()).then(|| train::load(&args.out)).transpose()?.map(|t| t.meta.options);
+    let data = match &before {
+        Some(options) => Dataset::load(&options.dataset, &options.labels)?,
+        None => args.data.load()?,
+    };
     let mut options = train::TrainOptions::paper(variant, args.iterations, args.batch);
     options.seed = args.seed;
     options.lr = args.lr;
@@ -95,7 +100,8 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     options.labels = args.data.labels();
     options.dataset = args.data.dataset.clone();
     options.actions = data.actions.clone();
-    eprintln!("training {} on {} clips of the {} dataset ({} actions)", variant.name(), data.train.len(), options.dataset, data.actions.count());
+    let options = before.map(|b| train::TrainOptions { iterations: args.iterations, ..b }).unwrap_or(options);
+    eprintln!("training {} on {} clips of the {} dataset ({} actions)", options.variant, data.train.len(), options.dataset, data.actions.count());
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let weights = train::train(&data.train, options, &args.out, args.resume, (command, threads), stop)?;
     eprintln!("weights in {}", weights.display());

@@ -1,14 +1,15 @@
 //! The paper's evaluation: features of the GRU action classifier for real and generated motions,
 //! then FID, recognition accuracy, diversity (S_d pairs) and multimodality (S_m same-label pairs
-//! per class), repeated with fresh samples and reported with 95 % confidence intervals; plus a
-//! foot-skating measure for the locomotion actions.
+//! per class), repeated with fresh samples and reported with 95 % confidence intervals; plus
+//! the [`crate::gait`] measures: foot skating, root speed and cadence of the locomotion actions,
+//! and bone-length change.
 
 use nalgebra::{DMatrix, DVector};
 use tch::{Kind, Tensor};
 
 use crate::classifier::Classifier;
-use crate::gait::{Gait, Motions};
 use crate::data::synthetic::Rng;
+use crate::gait::{Gait, Motions};
 use crate::model::Action2Motion;
 use crate::train::MotionSet;
 

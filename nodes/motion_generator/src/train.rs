@@ -277,7 +277,6 @@ pub struct CheckpointMeta {
 /// saves a checkpoint of the iterations done so far and returns. `command` and `threads` are
 /// recorded with the sitting.
 pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
-    let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
     std::fs::create_dir_all(out)?;
     let weights = out.join("model.safetensors");
     let meta_path = out.join("train.json");
@@ -292,6 +291,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
         anyhow::bail!("{} already holds a checkpoint; pass --resume to continue it, or choose another --out", out.display());
     }
     let start = meta.iteration;
+    let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
     tch::manual_seed(opts.seed as i64 + start as i64);
     let data = MotionSet::new(clips, 60);
     let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, opts.actions().count()));

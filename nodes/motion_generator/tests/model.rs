@@ -192,9 +192,10 @@ fn checkpoints_load_as_tch_reads_them_and_resume() {
     // A second run into the same folder is refused rather than overwriting it; --resume goes on.
     let again = train::train(&clips, opts.clone(), &dir, false, ("again".into(), 1), || false);
     assert!(again.unwrap_err().to_string().contains("--resume"));
-    train::train(&clips, TrainOptions { iterations: 4, ..opts }, &dir, true, ("second".into(), 2), || false).unwrap();
+    // Resuming takes the checkpoint's own options (its variant here), the new iteration count.
+    train::train(&clips, TrainOptions { iterations: 4, ..TrainOptions::paper(Variant::GlmiM, 9, 9) }, &dir, true, ("second".into(), 2), || false).unwrap();
     let resumed = train::load(&dir).unwrap().meta;
-    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len()), (4, 8, 2));
+    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), resumed.options.variant.as_str()), (4, 8, 2, "lie"));
     assert_eq!((resumed.sittings[1].command.as_str(), resumed.sittings[1].from_iteration, resumed.sittings[1].threads), ("second", 2, 2));
     assert_eq!(std::fs::read_to_string(dir.join("losses.csv")).unwrap().lines().count(), 5);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -48,7 +48,7 @@ impl Dataset {
     /// `labels`: `coarse` or `fine` for HumanAct12-style data, `actions` for a converted one.
     pub fn load(name: &str, labels: &str) -> Result<Dataset> {
         if name == "synthetic" {
-            return Ok(humanact12_split(synthetic::generate(synthetic::DEFAULT_SEED), labels)?);
+            return humanact12_split(synthetic::generate(synthetic::DEFAULT_SEED), labels);
         }
         let dir = locate(name)?;
         if dir.join("clips.json").exists() {
