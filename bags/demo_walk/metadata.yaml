@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 4060806409
+    nanoseconds: 357943439
   starting_time:
-    nanoseconds_since_epoch: 1797442589316527772
-  message_count: 358
+    nanoseconds_since_epoch: 1797619669678620388
+  message_count: 354
   topics_with_message_count:
   - topic_metadata:
       name: /avatar/marker
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_45b13ccf791f225962bf74e746f9644518855d783a6f42ba0cc14fde2b4f3ce0
     message_count: 0
   - topic_metadata:
       name: /avatar/mesh
@@ -49,7 +49,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_a00e38d1131b2353ea565f1d6d88a804058ffbcc39aae1e11f8c4d6699bb3a29
     message_count: 20
   - topic_metadata:
       name: /avatar/topology
@@ -57,7 +57,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 1
         reliability: reliable
         durability: transient_local
         deadline:
@@ -71,7 +71,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_9967c9c47fa4497d42861e3e54e3726add683da4c3ce128578df7fbca0511343
     message_count: 1
   - topic_metadata:
       name: /camera/back/camera_info
@@ -93,7 +93,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
     message_count: 20
   - topic_metadata:
       name: /camera/back/image_raw
@@ -115,7 +115,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
     message_count: 20
   - topic_metadata:
       name: /camera/back/image_raw/compressed
@@ -137,7 +137,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
     message_count: 20
   - topic_metadata:
       name: /camera/front/camera_info
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
     message_count: 20
   - topic_metadata:
       name: /camera/front/image_raw
@@ -181,7 +181,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
     message_count: 20
   - topic_metadata:
       name: /camera/front/image_raw/compressed
@@ -203,7 +203,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
     message_count: 20
   - topic_metadata:
       name: /camera/left/camera_info
@@ -225,7 +225,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
     message_count: 20
   - topic_metadata:
       name: /camera/left/image_raw
@@ -247,7 +247,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
     message_count: 20
   - topic_metadata:
       name: /camera/left/image_raw/compressed
@@ -269,7 +269,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
     message_count: 20
   - topic_metadata:
       name: /camera/right/camera_info
@@ -291,7 +291,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
     message_count: 20
   - topic_metadata:
       name: /camera/right/image_raw
@@ -313,7 +313,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
     message_count: 20
   - topic_metadata:
       name: /camera/right/image_raw/compressed
@@ -335,7 +335,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
     message_count: 20
   - topic_metadata:
       name: /clip_info
@@ -343,7 +343,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 1
         reliability: reliable
         durability: transient_local
         deadline:
@@ -357,7 +357,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_9bfba603843e2c85d656d2b4ce74bb276601c1d07d890a21feee4bfa35f56027
     message_count: 1
   - topic_metadata:
       name: /joint_states
@@ -379,7 +379,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
     message_count: 20
   - topic_metadata:
       name: /parameter_events
@@ -409,7 +409,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 1
         reliability: reliable
         durability: transient_local
         deadline:
@@ -423,7 +423,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
     message_count: 1
   - topic_metadata:
       name: /rosout
@@ -445,8 +445,8 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
-    message_count: 34
+      type_description_hash: RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac
+    message_count: 30
   - topic_metadata:
       name: /tf
       type: tf2_msgs/msg/TFMessage
@@ -467,7 +467,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
     message_count: 40
   - topic_metadata:
       name: /tf_static
@@ -475,7 +475,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 10
+        depth: 1
         reliability: reliable
         durability: transient_local
         deadline:
@@ -489,7 +489,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: ''
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
     message_count: 1
   compression_format: ''
   compression_mode: ''
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
   - path: bag_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797442589316527772
+      nanoseconds_since_epoch: 1797619669678620388
     duration:
-      nanoseconds: 4060806409
-    message_count: 358
+      nanoseconds: 357943439
+    message_count: 354
   custom_data: {}
   ros_distro: jazzy
