@@ -40,6 +40,11 @@ pub struct TrainOptions {
     pub teacher_forcing: f64,
     pub kl_start: f64,
     pub kl_end: f64,
+    /// Iterations over which λ_kl rises from `kl_start` to `kl_end` (None: the whole run). A
+    /// resumed run keeps the length its first sitting had, so that raising `--iterations` on
+    /// `--resume` does not step the weight back.
+    #[serde(default)]
+    pub kl_anneal: Option<usize>,
     pub align: f64,
     #[serde(default)]
     pub align_loss: AlignLoss,
@@ -62,6 +67,7 @@ impl TrainOptions {
             teacher_forcing: 0.6,
             kl_start: 0.001,
             kl_end: 0.01,
+            kl_anneal: None,
             align: 10.0,
             align_loss: AlignLoss::Squared,
             checkpoint_every: 250,
@@ -273,7 +279,8 @@ pub struct CheckpointMeta {
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
 /// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
-/// for the iteration count; Adam's moments start afresh). When `stop()` turns true (Ctrl-C),
+/// for the iteration count; the KL weight keeps rising over the length it started with; Adam's
+/// moments start afresh). When `stop()` turns true (Ctrl-C),
 /// saves a checkpoint of the iterations done so far and returns. `command` and `threads` are
 /// recorded with the sitting.
 pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
@@ -284,6 +291,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     let mut meta = CheckpointMeta { iteration: 0, options: opts.clone(), samples: 0, seconds: 0.0, sittings: vec![] };
     if resume && weights.exists() {
         let mut before: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?).with_context(|| format!("{} is not a checkpoint's train.json", meta_path.display()))?;
+        before.options.kl_anneal.get_or_insert(before.options.iterations);
         before.options.iterations = opts.iterations;
         opts = before.options.clone();
         meta = before;
@@ -320,7 +328,8 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
         crate::plot::loss_curves(&log_path, &out.join("losses.png"))
     };
     for it in start..opts.iterations {
-        let kl_weight = opts.kl_start + (opts.kl_end - opts.kl_start) * it as f64 / opts.iterations.max(1) as f64;
+        let annealed = (it as f64 / opts.kl_anneal.unwrap_or(opts.iterations).max(1) as f64).min(1.0);
+        let kl_weight = opts.kl_start + (opts.kl_end - opts.kl_start) * annealed;
         let (poses, lengths, labels) = data.batch(&mut rng, opts.batch);
         let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, kl_weight, None);
         opt.backward_step(&losses.total);

@@ -197,7 +197,11 @@ fn checkpoints_load_as_tch_reads_them_and_resume() {
     let resumed = train::load(&dir).unwrap().meta;
     assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), resumed.options.variant.as_str()), (4, 8, 2, "lie"));
     assert_eq!((resumed.sittings[1].command.as_str(), resumed.sittings[1].from_iteration, resumed.sittings[1].threads), ("second", 2, 2));
-    assert_eq!(std::fs::read_to_string(dir.join("losses.csv")).unwrap().lines().count(), 5);
+    let log = std::fs::read_to_string(dir.join("losses.csv")).unwrap();
+    assert_eq!(log.lines().count(), 5);
+    // The KL weight's rise keeps the first sitting's length: past it, the weight stays at its end.
+    let kl_weights: Vec<f64> = log.lines().skip(1).map(|l| l.split(',').nth(5).unwrap().parse().unwrap()).collect();
+    assert_eq!((kl_weights[0], kl_weights[2], kl_weights[3]), (opts.kl_start, opts.kl_end, opts.kl_end), "{kl_weights:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
