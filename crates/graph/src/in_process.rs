@@ -154,8 +154,8 @@ impl Reader {
     }
 }
 
-/// A writer of this process as discovery would describe it.
-pub struct LocalWriter {
+/// A writer as discovery describes it (this module's own are described the same way).
+pub struct WriterInfo {
     pub guid: GUID,
     /// The DDS topic name, `rt/...`.
     pub topic: String,
@@ -167,10 +167,10 @@ pub struct LocalWriter {
 /// This process's live writers. A recorder in the process finds them here without waiting on
 /// discovery, which on one host reaches only as many participants as RustDDS announces itself
 /// to (12 slots): a launch of more nodes than that is still recorded whole.
-pub fn local_writers() -> Vec<LocalWriter> {
+pub fn local_writers() -> Vec<WriterInfo> {
     Registry::lock()
         .writers()
-        .filter_map(|w| Some(LocalWriter { guid: w.guid, topic: w.topic.clone(), dds_type_name: a2v_msgs::dds_type_name(w.type_name)?, offered: w.offered.clone() }))
+        .filter_map(|w| Some(WriterInfo { guid: w.guid, topic: w.topic.clone(), dds_type_name: a2v_msgs::dds_type_name(w.type_name)?, offered: w.offered.clone() }))
         .collect()
 }
 

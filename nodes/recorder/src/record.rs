@@ -9,7 +9,7 @@ use std::sync::mpsc::SyncSender;
 use std::sync::Arc;
 use std::time::Duration;
 
-use a2v_graph::in_process::{self, LocalWriter};
+use a2v_graph::in_process::{self, WriterInfo};
 use a2v_graph::Shutdown;
 use anyhow::{Context as _, Result};
 use futures::StreamExt;
@@ -82,7 +82,7 @@ pub async fn record(context: &Context, options: RecordOptions, shutdown: Shutdow
         // This process's writers come from its registry, the others' from discovery.
         let discovered = participant.discovered_writers().into_iter().map(|w| {
             let data = w.publication_topic_data;
-            LocalWriter { guid: w.writer_proxy.remote_writer_guid, offered: data.qos(), topic: data.topic_name, dds_type_name: data.type_name }
+            WriterInfo { guid: w.writer_proxy.remote_writer_guid, offered: data.qos(), topic: data.topic_name, dds_type_name: data.type_name }
         });
         for writer in in_process::local_writers().into_iter().chain(discovered) {
             let Some(topic) = writer.topic.strip_prefix("rt").filter(|t| t.starts_with('/')) else { continue };
