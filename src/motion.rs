@@ -65,6 +65,11 @@ pub struct TrainArgs {
     /// λ_align (the paper's 10).
     #[arg(long, default_value_t = 10.0)]
     align: f64,
+    /// λ_contact, the weight of the feet's ground contact loss (the lowest foot's height and the
+    /// planted feet's sliding), not in the paper; the shipped GLMI-M ends with 0.25 [default: 0;
+    /// with --resume, the checkpoint's, which this changes from this sitting on].
+    #[arg(long)]
+    contact: Option<f64>,
     /// Checkpoint every this many iterations.
     #[arg(long, default_value_t = 250)]
     checkpoint_every: usize,
@@ -73,7 +78,7 @@ pub struct TrainArgs {
     /// Checkpoint folder to write.
     #[arg(long)]
     out: PathBuf,
-    /// Continue the checkpoint in --out up to --iterations, with its own options.
+    /// Continue the checkpoint in --out up to --iterations, with its own options (but --contact).
     #[arg(long)]
     resume: bool,
 }
@@ -82,7 +87,7 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
     anyhow::ensure!((0.0..=1.0).contains(&args.teacher_forcing), "--teacher-forcing {} is not a share in 0..1", args.teacher_forcing);
     anyhow::ensure!(args.checkpoint_every > 0 && args.batch > 0, "--batch and --checkpoint-every must be positive");
-    // A resumed run goes on with its own data and options; only --iterations is taken.
+    // A resumed run goes on with its own data and options; only --iterations and --contact are taken.
     let before = (args.resume && args.out.join("train.json").exists()).then(|| train::load(&args.out)).transpose()?.map(|t| t.meta.options);
     let data = match &before {
         Some(options) => Dataset::load(&options.dataset, &options.labels)?,
@@ -96,12 +101,14 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     options.kl_end = args.kl_end;
     options.align = args.align;
     options.align_loss = train::AlignLoss::parse(&args.align_loss)?;
+    options.contact = args.contact.or(before.as_ref().map(|b| b.contact)).unwrap_or(options.contact);
+    anyhow::ensure!(options.contact >= 0.0, "--contact {} is negative", options.contact);
     options.checkpoint_every = args.checkpoint_every;
     options.labels = args.data.labels();
     options.dataset = args.data.dataset.clone();
     options.actions = data.actions.clone();
-    let options = before.map(|b| train::TrainOptions { iterations: args.iterations, ..b }).unwrap_or(options);
-    eprintln!("training {} on {} clips of the {} dataset ({} actions)", options.variant, data.train.len(), options.dataset, data.actions.count());
+    let shown = before.as_ref().unwrap_or(&options);
+    eprintln!("training {} on {} clips of the {} dataset ({} actions)", shown.variant, data.train.len(), shown.dataset, data.actions.count());
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let weights = train::train(&data.train, options, &args.out, args.resume, (command, threads), stop)?;
     eprintln!("weights in {}", weights.display());

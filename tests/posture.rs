@@ -101,22 +101,23 @@ fn generated(action: &str, count: usize, length: usize) -> Vec<Motion> {
         .collect()
 }
 
-/// The built-in models' walks and runs keep the head up, and the walks straight and to the left
-/// face where they go. The right turn and the run face ahead in only 73 % and 71 % of moving
-/// frames, so the ignored target below holds them to it.
+/// The built-in models' walks and runs keep the head up and face where they go, and stand on
+/// the floor as often as the shipped GLMI-M does (walks 72–86 % of frames, runs 68 % against the
+/// real 74 %); the ignored test below holds them to issue 20's targets.
 #[test]
-fn the_built_in_models_keep_the_head_up_and_face_where_they_go() {
+fn the_built_in_models_keep_the_head_up_face_where_they_go_and_mostly_stand() {
     for action in WALKS.into_iter().chain(["run"]) {
         let shown = judge(&format!("generated {action}"), &generated(action, 6, 120));
-        if ["walk", "walk_turn_left"].contains(&action) {
-            assert!(shown.facing >= 0.85, "generated {action}: faces ahead in {:.0} % of moving frames", shown.facing * 100.0);
-        }
+        let facing = if ["walk", "walk_turn_left"].contains(&action) { 0.9 } else { 0.75 };
+        assert!(shown.facing >= facing, "generated {action}: faces ahead in {:.0} % of moving frames", shown.facing * 100.0);
+        let grounded = if action == "run" { 0.6 } else { 0.65 };
+        assert!(shown.grounded >= grounded, "generated {action}: a foot on the ground in {:.0} % of frames", shown.grounded * 100.0);
     }
 }
 
-/// Issue 20's targets for the rendered demo, not met yet: the built-in GLMI-M bends its stance
-/// leg and lifts the body, so its walks have a foot on the ground in 59–82 % of frames and its
-/// runs in 57 % (the real runs 74 %); its right turns and runs face ahead in 73 % and 71 %
+/// Issue 20's targets for the rendered demo, not met yet: the built-in GLMI-M's stance foot
+/// bobs a few centimetres and its body drifts up past the 3 s it was trained on, so its walks
+/// have a foot on the ground in 72–86 % of frames; its right turns face ahead in 81 %
 /// (docs/RESULTS.md). `cargo test --test posture -- --ignored` runs it.
 #[test]
 #[ignore = "issue 20's ground-contact and facing targets are not met yet (docs/RESULTS.md)"]

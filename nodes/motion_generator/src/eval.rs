@@ -197,18 +197,19 @@ pub fn table(rows: &[(String, Vec<Scores>)]) -> String {
 }
 
 /// How the motions move on the ground, per locomotion class (`classes`: their names, in the
-/// order evaluated): root speed and cadence, and the largest change of a bone's length.
+/// order evaluated): root speed, cadence and frames on the floor, and the largest change of a
+/// bone's length.
 pub fn gait_table(rows: &[(String, Vec<Scores>)], classes: &[&str]) -> String {
     let mut out = String::from("| method | bone length change (mm) ↓ |");
     for class in classes {
-        out += &format!(" {class} speed (m/s) → | {class} cadence (steps/min) → |");
+        out += &format!(" {class} speed (m/s) → | {class} cadence (steps/min) → | {class} on the floor (%) → |");
     }
-    out += &format!("\n|---|---|{}\n", "---|---|".repeat(classes.len()));
+    out += &format!("\n|---|---|{}\n", "---|---|---|".repeat(classes.len()));
     for (name, scores) in rows {
         out += &format!("| {name} | {:.1} |", 1000.0 * scores.iter().map(|s| s.bone_spread).fold(0.0, f64::max));
         for c in 0..classes.len() {
             let of = |f: fn(&Gait) -> f64| scores.iter().filter_map(|s| s.gait[c].as_ref().map(f)).collect::<Vec<_>>();
-            out += &format!(" {} | {} |", cell(&of(|g| g.speed)), cell(&of(|g| g.cadence)));
+            out += &format!(" {} | {} | {} |", cell(&of(|g| g.speed)), cell(&of(|g| g.cadence)), cell(&of(|g| 100.0 * g.on_floor)));
         }
         out.push('\n');
     }

@@ -1,5 +1,6 @@
 //! Whether raw joints move like a body on the ground: foot skating, the root's speed over the
-//! ground and the cadence of steps per locomotion class, and how much bones change length.
+//! ground, the cadence of steps and how often a foot is on the floor per locomotion class, and
+//! how much bones change length.
 //! Motions are `[N, T, 72]` poses (HumanAct12 joints, metres, +Y up) at the model's frame rate.
 
 use a2v_kinematics::Skeleton;
@@ -14,6 +15,9 @@ const FEET: [[usize; 2]; 2] = [[7, 10], [8, 11]];
 const CONTACT_HEIGHT: f64 = 0.05;
 /// A step: the other ankle becomes the lower one by at least this much.
 const STEP_HYSTERESIS: f64 = 0.02;
+/// A body is on the floor while its lowest joint is within this height of it (issue 20's
+/// measure of the rendered feet).
+const ON_FLOOR: f64 = 0.03;
 
 /// Poses as nested values, for the per-frame measures.
 pub struct Motions {
@@ -64,18 +68,32 @@ impl Motions {
         if pairs == 0 { f64::NAN } else { speed / pairs as f64 }
     }
 
+    /// The share of motion `m`'s frames whose lowest joint is within [`ON_FLOOR`] of the floor
+    /// the motion generator's stream stands it on ([`crate::ros::Ground`]).
+    fn on_floor(&self, m: usize) -> f64 {
+        let mut ground = crate::ros::Ground::default();
+        let near = (0..self.frames)
+            .filter(|&f| {
+                let lowest = (0..24).map(|j| self.at(m, f, j, 1)).fold(f64::INFINITY, f64::min);
+                (lowest + ground.follow(lowest, 1.0 / FPS)).abs() <= ON_FLOOR
+            })
+            .count();
+        near as f64 / self.frames as f64
+    }
+
     /// The mean over the motions labelled `class` of the root's speed over the ground (m/s,
-    /// first frame to last) and of the cadence (steps per minute between the first step and the
+    /// first frame to last), of the cadence (steps per minute between the first step and the
     /// last, a step being each time the other ankle becomes the lower one; 0 for fewer than two
-    /// steps). None when no motion has the label.
+    /// steps) and of the share of frames on the floor. None when no motion has the label.
     pub fn gait(&self, labels: &[i64], class: usize) -> Option<Gait> {
         let members: Vec<usize> = (0..self.count).filter(|&m| labels[m] as usize == class).collect();
         if members.is_empty() {
             return None;
         }
         let seconds = (self.frames - 1) as f64 / FPS;
-        let (mut speed, mut cadence) = (0.0, 0.0);
+        let (mut speed, mut cadence, mut on_floor) = (0.0, 0.0, 0.0);
         for &m in &members {
+            on_floor += self.on_floor(m);
             let travel = self.point(m, self.frames - 1, 0) - self.point(m, 0, 0);
             speed += travel.x.hypot(travel.z) / seconds;
             let ankles = |f: usize| self.at(m, f, FEET[0][0], 1) - self.at(m, f, FEET[1][0], 1);
@@ -94,7 +112,7 @@ impl Motions {
             }
         }
         let n = members.len() as f64;
-        Some(Gait { speed: speed / n, cadence: cadence / n })
+        Some(Gait { speed: speed / n, cadence: cadence / n, on_floor: on_floor / n })
     }
 
     /// The largest change of any bone's length within a motion (metres), over all motions (0 for
@@ -119,6 +137,8 @@ impl Motions {
 pub struct Gait {
     pub speed: f64,
     pub cadence: f64,
+    /// The share of frames with the lowest joint on the floor.
+    pub on_floor: f64,
 }
 
 #[cfg(test)]
@@ -142,7 +162,7 @@ mod tests {
     }
 
     #[test]
-    fn a_stepping_walk_has_its_speed_and_cadence() {
+    fn a_stepping_walk_has_its_speed_and_cadence_and_a_foot_down() {
         // 1.2 m/s forward, feet lifted in turn once a second each: 120 steps a minute.
         let walk = motions(41, |f, j| {
             let t = f as f64 / FPS;
@@ -157,7 +177,12 @@ mod tests {
         let gait = walk.gait(&[3], 3).unwrap();
         assert!((gait.speed - 1.2).abs() < 1e-4, "speed {}", gait.speed);
         assert!((gait.cadence - 120.0).abs() <= 12.0, "cadence {}", gait.cadence);
+        assert_eq!(gait.on_floor, 1.0, "one foot is always down");
         assert!(walk.gait(&[3], 1).is_none());
+        // Hops 20 cm high, twice a second: off the floor but for the landings.
+        let hops = motions(41, |f, j| [0.0, j as f32 * 0.05 + 0.2 * (std::f32::consts::PI * f as f32 / FPS as f32).sin().abs(), 0.0]);
+        let on_floor = hops.gait(&[3], 3).unwrap().on_floor;
+        assert!(on_floor > 0.0 && on_floor < 0.3, "hops on the floor in {on_floor}");
         let rigid = motions(5, |f, j| [j as f32 * 0.1, 1.0 + j as f32 * 0.05, f as f32 * 0.1]);
         let stretching = motions(5, |f, j| [j as f32 * 0.1 * (1.0 + f as f32 * 0.1), 1.0, 0.0]);
         assert!(rigid.bone_spread() < 1e-6 && stretching.bone_spread() > 0.1);

@@ -18,10 +18,15 @@ const INK: Rgb<u8> = Rgb([60, 60, 60]);
 pub fn loss_curves(csv: &Path, png: &Path) -> Result<()> {
     let text = std::fs::read_to_string(csv)?;
     let rows: Vec<Vec<f64>> = text.lines().skip(1).filter_map(|l| l.split(',').map(|v| v.parse().ok()).collect()).collect();
-    let columns = [(2, "reconstruction (m2 per coordinate and step)", Rgb([31, 119, 180])), (3, "kl per step", Rgb([214, 39, 40])), (4, "align per step (m2, or m for the norm)", Rgb([44, 160, 44]))];
+    let mut columns = vec![(2, "reconstruction (m2 per coordinate and step)", Rgb([31, 119, 180])), (3, "kl per step", Rgb([214, 39, 40])), (4, "align per step (m2, or m for the norm)", Rgb([44, 160, 44]))];
+    if rows.iter().any(|r| r.len() > 7) {
+        columns.push((7, "foot contact per step (m2)", Rgb([148, 103, 189])));
+    }
     let mut img = RgbImage::from_pixel(W, H * columns.len() as u32, Rgb([255, 255, 255]));
     let plot_w = (W - LEFT - 20) as f64;
     for (panel, (col, name, colour)) in columns.iter().enumerate() {
+        // Logs begun before the contact term have no such column in their first rows.
+        let rows: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() > *col).collect();
         let values: Vec<f64> = rows.iter().map(|r| r[*col].max(1e-9).log10()).collect();
         if values.len() < 2 {
             continue;

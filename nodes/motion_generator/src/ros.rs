@@ -69,8 +69,12 @@ pub struct Ground {
 impl Ground {
     /// The vertical origin (ROS z) for `frame`, `dt` seconds after the last.
     pub fn place(&mut self, skeleton: &Skeleton, frame: &Frame, dt: f64) -> f64 {
-        let ground = -lowest_joint_height(skeleton, frame);
-        *self.offset.insert(self.offset.map_or(ground, |offset| follow_ground(offset, ground, dt)))
+        self.follow(lowest_joint_height(skeleton, frame), dt)
+    }
+
+    /// The vertical origin for a pose whose lowest joint is at height `lowest`.
+    pub fn follow(&mut self, lowest: f64, dt: f64) -> f64 {
+        *self.offset.insert(self.offset.map_or(-lowest, |offset| follow_ground(offset, -lowest, dt)))
     }
 }
 

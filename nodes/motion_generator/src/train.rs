@@ -1,8 +1,8 @@
 //! Training action2motion as the paper and its release do: random 60-frame windows of the
 //! training clips; each sequence teacher-forced (fed the real previous poses) with probability
 //! p_tf, else fed its own outputs (gradients flow through what is fed back, as in the release);
-//! loss Σ_t [MSE_t + λ_kl·KL_t + λ_align·‖V − V̂‖] per sequence (MSE per coordinate, KL summed
-//! over z), λ_kl annealed linearly; Adam. A progress bar with the loss terms and ETA, periodic
+//! loss Σ_t [MSE_t + λ_kl·KL_t + λ_align·‖V − V̂‖ + λ_contact·C_t] per sequence (MSE per
+//! coordinate, KL summed over z, C the feet's ground contact), λ_kl annealed linearly; Adam. A progress bar with the loss terms and ETA, periodic
 //! safetensors checkpoints with resume, and the totals of every sitting in `train.json`, a CSV
 //! log and a PNG plot of the loss curves.
 //!
@@ -48,6 +48,10 @@ pub struct TrainOptions {
     pub align: f64,
     #[serde(default)]
     pub align_loss: AlignLoss,
+    /// λ_contact, the weight of the feet's ground contact term ([`contact_term`]): 0 in the
+    /// paper's loss, and in checkpoints older than this field.
+    #[serde(default)]
+    pub contact: f64,
     pub checkpoint_every: usize,
 }
 
@@ -70,6 +74,7 @@ impl TrainOptions {
             kl_anneal: None,
             align: 10.0,
             align_loss: AlignLoss::Squared,
+            contact: 0.0,
             checkpoint_every: 250,
         }
     }
@@ -172,6 +177,7 @@ pub struct Losses {
     pub reconstruction: f64,
     pub kl: f64,
     pub align: f64,
+    pub contact: f64,
 }
 
 /// Each term summed over the steps and the sequences of one part of a batch.
@@ -179,6 +185,7 @@ struct Sums {
     rec: Tensor,
     kl: Tensor,
     align: Tensor,
+    contact: Tensor,
 }
 
 /// Runs the model over a batch as in training: each sequence teacher-forced with probability
@@ -199,18 +206,23 @@ pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, label
         parts.push(if teacher_forced { forced_sums(model, &p, &l, &a, n.as_ref(), opts) } else { free_sums(model, &p, &l, &a, n.as_ref(), opts) });
     }
     let total = |f: fn(&Sums) -> &Tensor| parts.iter().map(f).fold(Tensor::from(0f32), |acc, x| acc + x) / b as f64;
-    let (rec, kl, align) = (total(|s| &s.rec), total(|s| &s.kl), total(|s| &s.align));
-    let loss = &rec + &kl * kl_weight + &align * opts.align;
+    let (rec, kl, align, contact) = (total(|s| &s.rec), total(|s| &s.kl), total(|s| &s.align), total(|s| &s.contact));
+    let loss = &rec + &kl * kl_weight + &align * opts.align + &contact * opts.contact;
     let per_step = |x: &Tensor| x.double_value(&[]) / t as f64;
-    Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), total: loss }
+    Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), contact: per_step(&contact), total: loss }
 }
 
-/// The target velocities V_t = root_t − root_{t−1} (the root before the first frame at the
-/// origin, where every window starts), `[B, T, 3]`.
+/// The poses fed back before each frame of `poses` `[B, T, 3J]` when they are the real ones:
+/// zeros (the origin every window starts at), then each frame's predecessor.
+fn fed_back(poses: &Tensor) -> Tensor {
+    let t = poses.size()[1];
+    Tensor::cat(&[poses.zeros_like().narrow(1, 0, 1), poses.narrow(1, 0, t - 1)], 1)
+}
+
+/// The target velocities V_t = root_t − root_{t−1}, `[B, T, 3]`.
 fn root_velocities(poses: &Tensor) -> Tensor {
     let root = poses.narrow(2, 0, 3);
-    let before = Tensor::cat(&[root.zeros_like().narrow(1, 0, 1), root.narrow(1, 0, root.size()[1] - 1)], 1);
-    root - before
+    &root - fed_back(&root)
 }
 
 fn align_term(velocity: &Tensor, target: &Tensor, opts: &TrainOptions) -> Tensor {
@@ -218,13 +230,37 @@ fn align_term(velocity: &Tensor, target: &Tensor, opts: &TrainOptions) -> Tensor
     if opts.align_loss == AlignLoss::Squared { squared.sum(Kind::Float) } else { squared.sqrt().sum(Kind::Float) }
 }
 
+/// HumanAct12's ankles and feet: the joints that meet the ground.
+const FEET: [i64; 4] = [7, 8, 10, 11];
+/// A real foot joint that moves less than this in a frame (0.2 m/s at 20 fps) is planted.
+const PLANTED: f64 = 0.01;
+
+/// The feet's ground contact, summed over frames: the squared error of the lowest foot joint's
+/// height (m²), and the squared distance (m²) each foot joint planted in the real motion
+/// moves from the pose fed back. The pose error averages these four joints' heights among 72
+/// coordinates, so a body could float a few centimetres, or slide a planted foot, at almost
+/// no cost; this term charges the lowest joint, the one that meets the floor, in full.
+/// `joints`, `previous` (the poses fed back), `real`, `real_previous`: `[…, 3J]`.
+fn contact_term(joints: &Tensor, previous: &Tensor, real: &Tensor, real_previous: &Tensor) -> Tensor {
+    let index = Tensor::from_slice(&FEET);
+    let feet = |x: &Tensor| x.reshape([-1, 24, 3]).index_select(1, &index);
+    let (out, fed, target) = (feet(joints), feet(previous), feet(real));
+    let lowest = |f: &Tensor| f.select(2, 1).amin(1, false);
+    let height = (lowest(&out) - lowest(&target)).pow_tensor_scalar(2).sum(Kind::Float);
+    let distance = |a: &Tensor, b: &Tensor| (a - b).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float);
+    let planted = distance(&target, &feet(real_previous)).lt(PLANTED * PLANTED).to_kind(Kind::Float);
+    height + (distance(&out, &fed) * planted).sum(Kind::Float)
+}
+
 fn forced_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>, opts: &TrainOptions) -> Sums {
     let out = model.teacher_forced(poses, lengths, action, noise);
     let zero = || Tensor::from(0f32);
+    let previous = fed_back(poses);
     Sums {
         rec: (&out.joints - poses).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float),
         kl: out.kl.map_or_else(zero, |k| k.sum(Kind::Float)),
         align: out.velocity.map_or_else(zero, |v| align_term(&v, &root_velocities(poses), opts)),
+        contact: contact_term(&out.joints, &previous, poses, &previous),
     }
 }
 
@@ -234,22 +270,25 @@ fn free_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &T
     let (b, t) = (poses.size()[0], poses.size()[1]);
     let posterior = model.posterior_sequence(poses, action, noise);
     let targets = root_velocities(poses);
+    let real_previous = fed_back(poses);
     let mut state = model.initial_state(b, lengths);
     let mut previous = Tensor::zeros([b, poses.size()[2]], (Kind::Float, Device::Cpu));
-    let (mut rec, mut kl, mut align) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
+    let (mut rec, mut kl, mut align, mut contact) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
     for step in 0..t {
         let latent = posterior.as_ref().map(|(z, mu, logvar)| (z.select(1, step), mu.select(1, step), logvar.select(1, step)));
         let out = model.step_with_latent(step as usize, &previous, action, latent.as_ref().map(|(z, m, l)| (z, m, l)), &mut state);
-        rec = rec + (&out.joints - poses.select(1, step)).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float);
+        let real = poses.select(1, step);
+        rec = rec + (&out.joints - &real).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float);
         if let Some(k) = &out.kl {
             kl = kl + k.sum(Kind::Float);
         }
         if let Some(v) = &out.velocity {
             align = align + align_term(v, &targets.select(1, step), opts);
         }
+        contact = contact + contact_term(&out.joints, &previous, &real, &real_previous.select(1, step));
         previous = out.joints;
     }
-    Sums { rec, kl, align }
+    Sums { rec, kl, align, contact }
 }
 
 /// Work done by one `a2v train` invocation, so a run made in several sittings says what it took.
@@ -279,8 +318,8 @@ pub struct CheckpointMeta {
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
 /// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
-/// for the iteration count; the KL weight keeps rising over the length it started with; Adam's
-/// moments start afresh). When `stop()` turns true (Ctrl-C), saves a checkpoint of the
+/// for the iteration count and λ_contact, which a later sitting may change; the KL weight keeps
+/// rising over the length it started with; Adam's moments start afresh). When `stop()` turns true (Ctrl-C), saves a checkpoint of the
 /// iterations done so far and returns. `command` and `threads` are recorded with the sitting.
 pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
     std::fs::create_dir_all(out)?;
@@ -292,6 +331,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
         let mut before: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?).with_context(|| format!("{} is not a checkpoint's train.json", meta_path.display()))?;
         before.options.kl_anneal.get_or_insert(before.options.iterations);
         before.options.iterations = opts.iterations;
+        before.options.contact = opts.contact;
         opts = before.options.clone();
         meta = before;
     } else if weights.exists() {
@@ -308,11 +348,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     let mut opt = nn::Adam { wd: opts.weight_decay, ..Default::default() }.build(&vs, opts.lr)?;
     let mut rng = Rng::new(opts.seed.wrapping_add(start as u64));
     let log_path = out.join("losses.csv");
-    let mut log = std::fs::OpenOptions::new().create(true).append(true).open(&log_path)?;
-    if start == 0 {
-        use std::io::Write;
-        writeln!(log, "iteration,total,reconstruction,kl,align,kl_weight,seconds")?;
-    }
+    let mut log = open_log(&log_path, start == 0)?;
     let bar = crate::progress::bar(opts.iterations as u64);
     bar.set_position(start as u64);
     let clock = Instant::now();
@@ -335,9 +371,10 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
         {
             use std::io::Write;
             let per_step = losses.total.double_value(&[]) / data.length as f64;
-            writeln!(log, "{},{per_step:.6},{:.6},{:.6},{:.6},{kl_weight:.5},{:.1}", it + 1, losses.reconstruction, losses.kl, losses.align, seconds_before + clock.elapsed().as_secs_f64())?;
+            let seconds = seconds_before + clock.elapsed().as_secs_f64();
+            writeln!(log, "{},{per_step:.6},{:.6},{:.6},{:.6},{kl_weight:.5},{seconds:.1},{:.6}", it + 1, losses.reconstruction, losses.kl, losses.align, losses.contact)?;
         }
-        bar.set_message(format!("rec {:.5} kl {:.3} align {:.4}", losses.reconstruction, losses.kl, losses.align));
+        bar.set_message(format!("rec {:.5} kl {:.3} align {:.4} contact {:.5}", losses.reconstruction, losses.kl, losses.align, losses.contact));
         bar.inc(1);
         crate::progress::log_line(&bar, 100);
         let stopping = stop();
@@ -351,6 +388,18 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     }
     bar.finish();
     Ok(weights)
+}
+
+/// The loss log's columns; `contact` came last, so the rows of logs begun before it stand.
+const LOG_HEADER: &str = "iteration,total,reconstruction,kl,align,kl_weight,seconds,contact";
+
+/// The loss log, opened to append: emptied for a `fresh` run, else its rows kept under the
+/// current header.
+fn open_log(path: &Path, fresh: bool) -> Result<std::fs::File> {
+    let text = if fresh { String::new() } else { std::fs::read_to_string(path).unwrap_or_default() };
+    let rows = text.split_once('\n').map_or("", |(_, rows)| rows);
+    std::fs::write(path, format!("{LOG_HEADER}\n{rows}"))?;
+    Ok(std::fs::OpenOptions::new().append(true).open(path)?)
 }
 
 fn save(vs: &nn::VarStore, weights: &Path, meta_path: &Path, meta: &CheckpointMeta) -> Result<()> {

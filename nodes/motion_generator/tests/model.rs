@@ -121,13 +121,14 @@ fn the_one_pass_teacher_forced_sequence_is_the_step_by_step_one() {
 
 #[test]
 fn the_loss_is_the_papers_sum_over_steps() {
-    // L = Σ_t [ mean-squared coordinate error_t + λ_kl·KL(q‖p)_t + λ_align·‖V_t − V̂_t‖ ], averaged
-    // over the sequences; every sequence teacher-forced here, so the one-pass outputs give it.
+    // L = Σ_t [ mean-squared coordinate error_t + λ_kl·KL(q‖p)_t + λ_align·‖V_t − V̂_t‖
+    // + λ_contact·C_t ], averaged over the sequences; every sequence teacher-forced here, so the
+    // one-pass outputs give it.
     tch::set_num_threads(1);
     let data = small_set();
     let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(8), 5);
     let (model, _vs) = fresh(Variant::GlmiM);
-    let opts = TrainOptions { teacher_forcing: 1.0, align: 10.0, align_loss: train::AlignLoss::Norm, ..TrainOptions::paper(Variant::GlmiM, 1, 5) };
+    let opts = TrainOptions { teacher_forcing: 1.0, align: 10.0, align_loss: train::AlignLoss::Norm, contact: 0.5, ..TrainOptions::paper(Variant::GlmiM, 1, 5) };
     let noise = Tensor::randn([5, 12, 30], (Kind::Float, tch::Device::Cpu));
     let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.004, Some(&noise));
     let out = model.teacher_forced(&poses, &lengths, &labels.one_hot(12).to_kind(Kind::Float), Some(&noise));
@@ -138,10 +139,29 @@ fn the_loss_is_the_papers_sum_over_steps() {
     let root = poses.narrow(2, 0, 3);
     let target = &root - Tensor::cat(&[root.zeros_like().narrow(1, 0, 1), root.narrow(1, 0, 11)], 1);
     let align = value((out.velocity.unwrap() - target).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float).sqrt().sum(Kind::Float)) / b;
-    let expected = mse + 0.004 * kl + 10.0 * align;
+    // C_t: the lowest foot joint's height error, and each foot joint planted in the real motion
+    // (moving under 1 cm from the frame before) charged its squared distance from where it was.
+    let values = |t: &Tensor| Vec::<f32>::try_from(t.contiguous().flatten(0, -1)).unwrap();
+    let (real, made) = (values(&poses), values(&out.joints));
+    let at = |v: &[f32], s: usize, f: usize, j: usize| nalgebra::Vector3::from_fn(|a, _| v[((s * 12 + f) * 24 + j) * 3 + a] as f64);
+    let feet = [7, 8, 10, 11];
+    let (mut contact, mut planted) = (0.0, 0);
+    for s in 0..5 {
+        for f in 0..12 {
+            let lowest = |v: &[f32]| feet.iter().map(|&j| at(v, s, f, j).y).fold(f64::INFINITY, f64::min);
+            contact += (lowest(&made) - lowest(&real)).powi(2);
+            for &j in feet.iter().filter(|&&j| f > 0 && (at(&real, s, f, j) - at(&real, s, f - 1, j)).norm() < 0.01) {
+                contact += (at(&made, s, f, j) - at(&real, s, f - 1, j)).norm_squared();
+                planted += 1;
+            }
+        }
+    }
+    assert!(planted > 0, "no planted foot to charge");
+    let contact = contact / b;
+    let expected = mse + 0.004 * kl + 10.0 * align + 0.5 * contact;
     let total = value(losses.total);
     assert!((total - expected).abs() < 1e-4 * expected, "loss {total}, the paper's {expected}");
-    assert!((losses.reconstruction - mse / t).abs() < 1e-6 && (losses.kl - kl / t).abs() < 1e-4, "per-step figures");
+    assert!((losses.reconstruction - mse / t).abs() < 1e-6 && (losses.kl - kl / t).abs() < 1e-4 && (losses.contact - contact / t).abs() < 1e-6, "per-step figures");
     // The KL term is the closed form for diagonal Gaussians.
     let (mu_q, lv_q, mu_p, lv_p) = (Tensor::from_slice(&[0.5f32]), Tensor::from_slice(&[-1.0f32]), Tensor::from_slice(&[0.0f32]), Tensor::from_slice(&[0.3f32]));
     let closed = 0.5 * (0.3 - -1.0 + ((-1.0f64).exp() + 0.25) / 0.3f64.exp() - 1.0);
@@ -192,10 +212,11 @@ fn checkpoints_load_as_tch_reads_them_and_resume() {
     // A second run into the same folder is refused rather than overwriting it; --resume goes on.
     let again = train::train(&clips, opts.clone(), &dir, false, ("again".into(), 1), || false);
     assert!(again.unwrap_err().to_string().contains("--resume"));
-    // Resuming takes the checkpoint's own options (its variant here), the new iteration count.
-    train::train(&clips, TrainOptions { iterations: 4, ..TrainOptions::paper(Variant::GlmiM, 9, 9) }, &dir, true, ("second".into(), 2), || false).unwrap();
+    // Resuming takes the checkpoint's own options (its variant here), the new iteration count
+    // and contact weight.
+    train::train(&clips, TrainOptions { iterations: 4, contact: 0.25, ..TrainOptions::paper(Variant::GlmiM, 9, 9) }, &dir, true, ("second".into(), 2), || false).unwrap();
     let resumed = train::load(&dir).unwrap().meta;
-    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), resumed.options.variant.as_str()), (4, 8, 2, "lie"));
+    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), resumed.options.variant.as_str(), resumed.options.contact), (4, 8, 2, "lie", 0.25));
     assert_eq!((resumed.sittings[1].command.as_str(), resumed.sittings[1].from_iteration, resumed.sittings[1].threads), ("second", 2, 2));
     let log = std::fs::read_to_string(dir.join("losses.csv")).unwrap();
     assert_eq!(log.lines().count(), 5);
