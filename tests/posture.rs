@@ -117,8 +117,8 @@ fn the_built_in_models_keep_the_head_up_face_where_they_go_and_mostly_stand() {
 
 /// Issue 20's targets for the rendered demo, not met yet: the built-in GLMI-M's stance foot
 /// bobs a few centimetres and its body drifts up past the 3 s it was trained on, so its walks
-/// have a foot on the ground in 72–86 % of frames; its right turns face ahead in 81 %
-/// (docs/RESULTS.md). `cargo test --test posture -- --ignored` runs it.
+/// have a foot on the ground in 72–86 % of frames; its right turns and runs face ahead in 81 %
+/// and 89 % (docs/RESULTS.md). `cargo test --test posture -- --ignored` runs it.
 #[test]
 #[ignore = "issue 20's ground-contact and facing targets are not met yet (docs/RESULTS.md)"]
 fn the_built_in_models_walk_and_run_on_the_ground() {

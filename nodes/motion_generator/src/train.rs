@@ -2,9 +2,10 @@
 //! training clips; each sequence teacher-forced (fed the real previous poses) with probability
 //! p_tf, else fed its own outputs (gradients flow through what is fed back, as in the release);
 //! loss Σ_t [MSE_t + λ_kl·KL_t + λ_align·‖V − V̂‖ + λ_contact·C_t] per sequence (MSE per
-//! coordinate, KL summed over z, C the feet's ground contact), λ_kl annealed linearly; Adam. A progress bar with the loss terms and ETA, periodic
-//! safetensors checkpoints with resume, and the totals of every sitting in `train.json`, a CSV
-//! log and a PNG plot of the loss curves.
+//! coordinate, KL summed over z, C the feet's ground contact, not in the paper), λ_kl annealed
+//! linearly; Adam. A progress bar with the loss terms and ETA, periodic safetensors checkpoints
+//! with resume, and the totals of every sitting in `train.json`, a CSV log and a PNG plot of the
+//! loss curves.
 //!
 //! Teacher-forced sequences run in one pass over time (the GRUs over the whole sequence, the
 //! decoder over every frame at once); only the ones fed their own outputs step frame by frame.
@@ -319,8 +320,9 @@ pub struct CheckpointMeta {
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
 /// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
 /// for the iteration count and λ_contact, which a later sitting may change; the KL weight keeps
-/// rising over the length it started with; Adam's moments start afresh). When `stop()` turns true (Ctrl-C), saves a checkpoint of the
-/// iterations done so far and returns. `command` and `threads` are recorded with the sitting.
+/// rising over the length it started with; Adam's moments start afresh). When `stop()` turns
+/// true (Ctrl-C), saves a checkpoint of the iterations done so far and returns. `command` and
+/// `threads` are recorded with the sitting.
 pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
     std::fs::create_dir_all(out)?;
     let weights = out.join("model.safetensors");
