@@ -20,7 +20,7 @@ use tch::{Device, Kind, Tensor};
 
 use crate::data::synthetic::Rng;
 use crate::data::{Actions, Clip};
-use crate::model::{Action2Motion, ModelConfig, Variant};
+use crate::model::{fed_back, Action2Motion, ModelConfig, Variant};
 use a2v_kinematics::Skeleton;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -211,13 +211,6 @@ pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, label
     let loss = &rec + &kl * kl_weight + &align * opts.align + &contact * opts.contact;
     let per_step = |x: &Tensor| x.double_value(&[]) / t as f64;
     Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), contact: per_step(&contact), total: loss }
-}
-
-/// The poses fed back before each frame of `poses` `[B, T, 3J]` when they are the real ones:
-/// zeros (the origin every window starts at), then each frame's predecessor.
-fn fed_back(poses: &Tensor) -> Tensor {
-    let t = poses.size()[1];
-    Tensor::cat(&[poses.zeros_like().narrow(1, 0, 1), poses.narrow(1, 0, t - 1)], 1)
 }
 
 /// The target velocities V_t = root_t − root_{t−1}, `[B, T, 3]`.

@@ -227,7 +227,7 @@ impl Action2Motion {
     /// (None: drawn afresh).
     pub fn teacher_forced(&self, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>) -> Sequence {
         let (b, t) = (poses.size()[0], poses.size()[1]);
-        let previous = Tensor::cat(&[poses.zeros_like().narrow(1, 0, 1), poses.narrow(1, 0, t - 1)], 1);
+        let previous = fed_back(poses);
         let condition = Tensor::stack(&(0..t as usize).map(|s| self.condition(action, s)).collect::<Vec<_>>(), 1);
         let prior_in = Tensor::cat(&[&previous, &condition], 2);
         let (z, kl) = match (&self.prior, &self.posterior) {
@@ -275,6 +275,13 @@ impl Action2Motion {
 }
 
 /// z = μ + σ·ε, with ε drawn afresh unless given.
+/// The poses fed back before each frame of `poses` `[B, T, 3J]` when they are the real ones:
+/// zeros (the origin every window starts at), then each frame's predecessor.
+pub(crate) fn fed_back(poses: &Tensor) -> Tensor {
+    let t = poses.size()[1];
+    Tensor::cat(&[poses.zeros_like().narrow(1, 0, 1), poses.narrow(1, 0, t - 1)], 1)
+}
+
 fn sample(mu: &Tensor, logvar: &Tensor, noise: Option<&Tensor>) -> Tensor {
     let eps = noise.map(Tensor::shallow_clone).unwrap_or_else(|| mu.randn_like());
     mu + (logvar * 0.5).exp() * eps
