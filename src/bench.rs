@@ -369,10 +369,10 @@ pub fn generate(model: &Path, batch: usize) -> Result<String> {
 pub fn train(variants: &[String], threads: &[i32], batches: &[usize], iterations: usize) -> Result<String> {
     use a2v_motion_generator::data::{synthetic, Dataset};
     use a2v_motion_generator::model::{Action2Motion, ModelConfig, Variant};
-    use a2v_motion_generator::train::{batch_loss, MotionSet, TrainOptions};
+    use a2v_motion_generator::train::{self, batch_loss, MotionSet, TrainOptions};
     use tch::nn::OptimizerConfig;
     let data = Dataset::load("synthetic", "coarse")?;
-    let windows = MotionSet::new(&data.train, 60);
+    let windows = MotionSet::new(&data.train, train::WINDOW);
     let mut out = String::from("| variant | threads | batch | s / iteration | windows / s |\n|---|---|---|---|---|\n");
     for name in variants {
         let variant = Variant::parse(name).map_err(anyhow::Error::msg)?;
@@ -385,8 +385,7 @@ pub fn train(variants: &[String], threads: &[i32], batches: &[usize], iterations
                 let mut adam = tch::nn::Adam { wd: options.weight_decay, ..Default::default() }.build(&vs, 1e-3)?;
                 let mut rng = synthetic::Rng::new(1);
                 let mut step = || {
-                    let (poses, lengths, labels) = windows.batch(&mut rng, batch);
-                    adam.backward_step(&batch_loss(&model, &poses, &lengths, &labels, &options, 0.001, None).total);
+                    adam.backward_step(&batch_loss(&model, &windows.batch(&mut rng, batch), &options, 0.001, None).total);
                 };
                 step();
                 step();

@@ -46,9 +46,10 @@ pub struct TrainArgs {
     batch: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Adam learning rate (the paper's is 2e-4).
-    #[arg(long, default_value_t = 2e-4)]
-    lr: f64,
+    /// Adam learning rate [default: the paper's 2e-4; with --resume, the checkpoint's, which
+    /// this changes from this sitting on].
+    #[arg(long)]
+    lr: Option<f64>,
     /// p_tf: the share of sequences fed their real previous poses (the paper's 0.6); the
     /// others are fed their own outputs.
     #[arg(long, default_value_t = 0.6)]
@@ -70,6 +71,11 @@ pub struct TrainArgs {
     /// with --resume, the checkpoint's, which this changes from this sitting on].
     #[arg(long)]
     contact: Option<f64>,
+    /// Frames a training window holds; clips shorter than that are not scored past their end
+    /// (but for the paper's 60, to which they repeat their last pose) [default: the paper's 60;
+    /// with --resume, the checkpoint's, which this changes from this sitting on].
+    #[arg(long)]
+    window: Option<usize>,
     /// Checkpoint every this many iterations.
     #[arg(long, default_value_t = 250)]
     checkpoint_every: usize,
@@ -78,7 +84,8 @@ pub struct TrainArgs {
     /// Checkpoint folder to write.
     #[arg(long)]
     out: PathBuf,
-    /// Continue the checkpoint in --out up to --iterations, with its own options (but --contact).
+    /// Continue the checkpoint in --out up to --iterations, with its own options (but --lr,
+    /// --contact and --window).
     #[arg(long)]
     resume: bool,
 }
@@ -87,7 +94,8 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     let variant = Variant::parse(&args.variant).map_err(anyhow::Error::msg)?;
     anyhow::ensure!((0.0..=1.0).contains(&args.teacher_forcing), "--teacher-forcing {} is not a share in 0..1", args.teacher_forcing);
     anyhow::ensure!(args.checkpoint_every > 0 && args.batch > 0, "--batch and --checkpoint-every must be positive");
-    // A resumed run goes on with its own data and options; only --iterations and --contact are taken.
+    // A resumed run goes on with its own data and options; only --iterations, --lr, --contact
+    // and --window are taken.
     let before = (args.resume && args.out.join("train.json").exists()).then(|| train::load(&args.out)).transpose()?.map(|t| t.meta.options);
     let data = match &before {
         Some(options) => Dataset::load(&options.dataset, &options.labels)?,
@@ -95,7 +103,8 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     };
     let mut options = train::TrainOptions::paper(variant, args.iterations, args.batch);
     options.seed = args.seed;
-    options.lr = args.lr;
+    options.lr = args.lr.or(before.as_ref().map(|b| b.lr)).unwrap_or(options.lr);
+    anyhow::ensure!(options.lr > 0.0, "--lr {} is not a positive learning rate", options.lr);
     options.teacher_forcing = args.teacher_forcing;
     options.kl_start = args.kl_start;
     options.kl_end = args.kl_end;
@@ -103,6 +112,8 @@ pub fn train(args: TrainArgs, threads: i32, stop: impl Fn() -> bool) -> Result<(
     options.align_loss = train::AlignLoss::parse(&args.align_loss)?;
     options.contact = args.contact.or(before.as_ref().map(|b| b.contact)).unwrap_or(options.contact);
     anyhow::ensure!(options.contact >= 0.0, "--contact {} is negative", options.contact);
+    options.window = args.window.or(before.as_ref().map(|b| b.window)).unwrap_or(options.window);
+    anyhow::ensure!(options.window >= 2, "--window {} holds no motion; a window needs 2 frames or more", options.window);
     options.checkpoint_every = args.checkpoint_every;
     options.labels = args.data.labels();
     options.dataset = args.data.dataset.clone();

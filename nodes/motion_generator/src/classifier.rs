@@ -80,9 +80,9 @@ pub fn train(train: &[Clip], test: &[Clip], mut info: ClassifierInfo, out: &Path
     let mut rng = Rng::new(info.seed);
     let bar = crate::progress::bar(info.iterations as u64);
     for _ in 0..info.iterations {
-        let (poses, _, targets) = data.batch(&mut rng, info.batch);
-        let (_, logits) = net.forward(&poses);
-        let loss = logits.cross_entropy_for_logits(&targets);
+        let batch = data.batch(&mut rng, info.batch);
+        let (_, logits) = net.forward(&batch.poses);
+        let loss = logits.cross_entropy_for_logits(&batch.labels);
         opt.backward_step(&loss);
         bar.set_message(format!("loss {:.4}", loss.double_value(&[])));
         bar.inc(1);
@@ -98,9 +98,9 @@ pub fn train(train: &[Clip], test: &[Clip], mut info: ClassifierInfo, out: &Path
 
 /// Share of `count` random windows of `data` the classifier labels correctly.
 pub fn accuracy(net: &Classifier, data: &MotionSet, rng: &mut Rng, count: usize) -> f64 {
-    let (poses, _, targets) = data.batch(rng, count);
-    let (_, logits) = net.embed(&poses);
-    share_correct(&logits, &targets)
+    let batch = data.batch(rng, count);
+    let (_, logits) = net.embed(&batch.poses);
+    share_correct(&logits, &batch.labels)
 }
 
 /// Share of rows of `logits` whose highest class is the row's label.

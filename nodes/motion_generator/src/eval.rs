@@ -146,16 +146,16 @@ pub fn confidence(values: &[f64]) -> (f64, f64) {
 
 /// Real windows: `count` random 60-frame windows of `data`, labelled.
 pub fn real_batch(data: &MotionSet, rng: &mut Rng, count: usize) -> Batch {
-    let (poses, _, labels) = data.batch(rng, count);
-    Batch { poses, labels }
+    let windows = data.batch(rng, count);
+    Batch { poses: windows.poses, labels: windows.labels }
 }
 
 /// Generated motions with the labels and bone lengths of `count` random real windows of `data`,
 /// so that the class mix and body sizes follow the dataset's.
 pub fn generated_batch(model: &Action2Motion, data: &MotionSet, rng: &mut Rng, count: usize, length: usize) -> Batch {
-    let (_, lengths, labels) = data.batch(rng, count);
-    let actions = labels.reshape([-1, 1]).repeat([1, length as i64]);
-    Batch { poses: crate::sample::rollout(model, &actions, &lengths, None, None), labels }
+    let windows = data.batch(rng, count);
+    let actions = windows.labels.reshape([-1, 1]).repeat([1, length as i64]);
+    Batch { poses: crate::sample::rollout(model, &actions, &windows.bones, None, None), labels: windows.labels }
 }
 
 /// Every method's scores over the protocol's repetitions: the "Real motions" row (held-out real

@@ -53,7 +53,15 @@ pub struct TrainOptions {
     /// paper's loss, and in checkpoints older than this field.
     #[serde(default)]
     pub contact: f64,
+    /// Frames a training window holds: the paper's [`WINDOW`], and that of checkpoints older
+    /// than this field.
+    #[serde(default = "paper_window")]
+    pub window: usize,
     pub checkpoint_every: usize,
+}
+
+fn paper_window() -> usize {
+    WINDOW
 }
 
 impl TrainOptions {
@@ -76,6 +84,7 @@ impl TrainOptions {
             align: 10.0,
             align_loss: AlignLoss::Squared,
             contact: 0.0,
+            window: WINDOW,
             checkpoint_every: 250,
         }
     }
@@ -138,16 +147,16 @@ impl MotionSet {
         self.clips.is_empty()
     }
 
-    /// A batch of random windows: (poses [B, T, 72], bone lengths [B, 24], labels [B]). Each
-    /// window starts with its root at the origin and the body facing +Z (turned about the
-    /// vertical), so that a heading is not something the model must learn per action; shorter
-    /// clips repeat their last pose.
-    pub fn batch(&self, rng: &mut Rng, size: usize) -> (Tensor, Tensor, Tensor) {
+    /// A batch of random windows. Each window starts with its root at the origin and the body
+    /// facing +Z (turned about the vertical), so that a heading is not something the model must
+    /// learn per action; shorter clips repeat their last pose.
+    pub fn batch(&self, rng: &mut Rng, size: usize) -> Batch {
         let t = self.length;
         let skeleton = Skeleton::humanact12();
         let mut poses = Vec::with_capacity(size * t * 72);
         let mut lengths = Vec::with_capacity(size * 24);
         let mut labels = Vec::with_capacity(size);
+        let mut scored = Vec::with_capacity(size * t);
         let joint = |flat: &[f32], f: usize, j: usize| nalgebra::Vector3::new(flat[(f * 24 + j) * 3] as f64, flat[(f * 24 + j) * 3 + 1] as f64, flat[(f * 24 + j) * 3 + 2] as f64);
         for _ in 0..size {
             let (flat, frames, bones, label) = &self.clips[(rng.next_u64() % self.clips.len() as u64) as usize];
@@ -163,13 +172,31 @@ impl MotionSet {
             }
             lengths.extend_from_slice(bones);
             labels.push(*label as i64);
+            let last = (*frames - start).max(WINDOW);
+            scored.extend((0..t).map(|k| if k < last { 1f32 } else { 0f32 }));
         }
-        (
-            Tensor::from_slice(&poses).reshape([size as i64, t as i64, 72]),
-            Tensor::from_slice(&lengths).reshape([size as i64, 24]),
-            Tensor::from_slice(&labels),
-        )
+        let (size, t) = (size as i64, t as i64);
+        Batch {
+            poses: Tensor::from_slice(&poses).reshape([size, t, 72]),
+            bones: Tensor::from_slice(&lengths).reshape([size, 24]),
+            labels: Tensor::from_slice(&labels),
+            scored: Tensor::from_slice(&scored).reshape([size, t]),
+        }
     }
+}
+
+/// The paper's window, in frames. A clip shorter than a window repeats its last pose up to this
+/// length, as the evaluation's real windows do; in a longer window (`--window`), the frames past
+/// the clip's end are not scored, so that a short clip does not teach a motion to freeze.
+pub const WINDOW: usize = 60;
+
+/// Training windows: poses `[B, T, 72]`, bone lengths `[B, 24]`, labels `[B]`, and which frames
+/// the loss scores, `[B, T]` (1, or 0 past a short clip's end).
+pub struct Batch {
+    pub poses: Tensor,
+    pub bones: Tensor,
+    pub labels: Tensor,
+    pub scored: Tensor,
 }
 
 /// The loss terms of one batch; the logged figures are per step (the loss sums the steps).
@@ -179,6 +206,8 @@ pub struct Losses {
     pub kl: f64,
     pub align: f64,
     pub contact: f64,
+    /// Steps scored per sequence, on average.
+    pub steps: f64,
 }
 
 /// Each term summed over the steps and the sequences of one part of a batch.
@@ -192,9 +221,9 @@ struct Sums {
 /// Runs the model over a batch as in training: each sequence teacher-forced with probability
 /// `opts.teacher_forcing`, else fed its own outputs. `noise`: the posterior samples' ε
 /// `[B, T, z]` (None: drawn afresh).
-pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, labels: &Tensor, opts: &TrainOptions, kl_weight: f64, noise: Option<&Tensor>) -> Losses {
-    let (b, t) = (poses.size()[0], poses.size()[1]);
-    let action = labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
+pub fn batch_loss(model: &Action2Motion, batch: &Batch, opts: &TrainOptions, kl_weight: f64, noise: Option<&Tensor>) -> Losses {
+    let b = batch.poses.size()[0];
+    let action = batch.labels.one_hot(model.cfg.classes as i64).to_kind(Kind::Float);
     let forced = Tensor::rand([b], (Kind::Float, Device::Cpu)).lt(opts.teacher_forcing);
     let mut parts = Vec::new();
     for (mask, teacher_forced) in [(forced.shallow_clone(), true), (forced.logical_not(), false)] {
@@ -203,14 +232,15 @@ pub fn batch_loss(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, label
             continue;
         }
         let pick = |x: &Tensor| x.index_select(0, &rows);
-        let (p, l, a, n) = (pick(poses), pick(lengths), pick(&action), noise.map(pick));
-        parts.push(if teacher_forced { forced_sums(model, &p, &l, &a, n.as_ref(), opts) } else { free_sums(model, &p, &l, &a, n.as_ref(), opts) });
+        let part = Part { poses: pick(&batch.poses), bones: pick(&batch.bones), action: pick(&action), scored: pick(&batch.scored), noise: noise.map(pick) };
+        parts.push(if teacher_forced { forced_sums(model, &part, opts) } else { free_sums(model, &part, opts) });
     }
     let total = |f: fn(&Sums) -> &Tensor| parts.iter().map(f).fold(Tensor::from(0f32), |acc, x| acc + x) / b as f64;
     let (rec, kl, align, contact) = (total(|s| &s.rec), total(|s| &s.kl), total(|s| &s.align), total(|s| &s.contact));
     let loss = &rec + &kl * kl_weight + &align * opts.align + &contact * opts.contact;
-    let per_step = |x: &Tensor| x.double_value(&[]) / t as f64;
-    Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), contact: per_step(&contact), total: loss }
+    let steps = batch.scored.sum(Kind::Float).double_value(&[]) / b as f64;
+    let per_step = |x: &Tensor| x.double_value(&[]) / steps;
+    Losses { reconstruction: per_step(&rec), kl: per_step(&kl), align: per_step(&align), contact: per_step(&contact), steps, total: loss }
 }
 
 /// The target velocities V_t = root_t − root_{t−1}, `[B, T, 3]`.
@@ -219,9 +249,15 @@ fn root_velocities(poses: &Tensor) -> Tensor {
     &root - fed_back(&root)
 }
 
+/// The alignment error per frame.
 fn align_term(velocity: &Tensor, target: &Tensor, opts: &TrainOptions) -> Tensor {
     let squared = (velocity - target).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float);
-    if opts.align_loss == AlignLoss::Squared { squared.sum(Kind::Float) } else { squared.sqrt().sum(Kind::Float) }
+    if opts.align_loss == AlignLoss::Squared { squared } else { squared.sqrt() }
+}
+
+/// The sum of per-frame values `x` over the frames `scored` keeps (any shape of as many frames).
+fn scored_sum(x: &Tensor, scored: &Tensor) -> Tensor {
+    (x * scored.reshape_as(x)).sum(Kind::Float)
 }
 
 /// HumanAct12's ankles and feet: the joints that meet the ground.
@@ -229,57 +265,69 @@ const FEET: [i64; 4] = [7, 8, 10, 11];
 /// A real foot joint that moves less than this in a frame (0.2 m/s at 20 fps) is planted.
 const PLANTED: f64 = 0.01;
 
-/// The feet's ground contact, summed over frames: the squared error of the lowest foot joint's
+/// The feet's ground contact per frame: the squared error of the lowest foot joint's
 /// height (m²), and the squared distance (m²) each foot joint planted in the real motion
 /// moves from the pose fed back. The pose error averages these four joints' heights among 72
 /// coordinates, so a body could float a few centimetres, or slide a planted foot, at almost
 /// no cost; this term charges the lowest joint, the one that meets the floor, in full.
-/// `joints`, `previous` (the poses fed back), `real`, `real_previous`: `[…, 3J]`.
+/// `joints`, `previous` (the poses fed back), `real`, `real_previous`: `[…, 3J]`; the result is
+/// flat, a value a frame.
 fn contact_term(joints: &Tensor, previous: &Tensor, real: &Tensor, real_previous: &Tensor) -> Tensor {
     let index = Tensor::from_slice(&FEET);
     let feet = |x: &Tensor| x.reshape([-1, 24, 3]).index_select(1, &index);
     let (out, fed, target) = (feet(joints), feet(previous), feet(real));
     let lowest = |f: &Tensor| f.select(2, 1).amin(1, false);
-    let height = (lowest(&out) - lowest(&target)).pow_tensor_scalar(2).sum(Kind::Float);
+    let height = (lowest(&out) - lowest(&target)).pow_tensor_scalar(2);
     let distance = |a: &Tensor, b: &Tensor| (a - b).pow_tensor_scalar(2).sum_dim_intlist(-1, false, Kind::Float);
     let planted = distance(&target, &feet(real_previous)).lt(PLANTED * PLANTED).to_kind(Kind::Float);
-    height + (distance(&out, &fed) * planted).sum(Kind::Float)
+    height + (distance(&out, &fed) * planted).sum_dim_intlist(1, false, Kind::Float)
 }
 
-fn forced_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>, opts: &TrainOptions) -> Sums {
-    let out = model.teacher_forced(poses, lengths, action, noise);
+/// The sequences of a batch that are run one way, with their actions one-hot.
+struct Part {
+    poses: Tensor,
+    bones: Tensor,
+    action: Tensor,
+    scored: Tensor,
+    noise: Option<Tensor>,
+}
+
+fn forced_sums(model: &Action2Motion, part: &Part, opts: &TrainOptions) -> Sums {
+    let (poses, scored) = (&part.poses, &part.scored);
+    let out = model.teacher_forced(poses, &part.bones, &part.action, part.noise.as_ref());
     let zero = || Tensor::from(0f32);
     let previous = fed_back(poses);
     Sums {
-        rec: (&out.joints - poses).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float),
-        kl: out.kl.map_or_else(zero, |k| k.sum(Kind::Float)),
-        align: out.velocity.map_or_else(zero, |v| align_term(&v, &root_velocities(poses), opts)),
-        contact: contact_term(&out.joints, &previous, poses, &previous),
+        rec: scored_sum(&(&out.joints - poses).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float), scored),
+        kl: out.kl.map_or_else(zero, |k| scored_sum(&k, scored)),
+        align: out.velocity.map_or_else(zero, |v| scored_sum(&align_term(&v, &root_velocities(poses), opts), scored)),
+        contact: scored_sum(&contact_term(&out.joints, &previous, poses, &previous), scored),
     }
 }
 
 // The sums stay out-of-place additions: tch's `+=` is an in-place `add_`.
 #[allow(clippy::assign_op_pattern)]
-fn free_sums(model: &Action2Motion, poses: &Tensor, lengths: &Tensor, action: &Tensor, noise: Option<&Tensor>, opts: &TrainOptions) -> Sums {
+fn free_sums(model: &Action2Motion, part: &Part, opts: &TrainOptions) -> Sums {
+    let (poses, action) = (&part.poses, &part.action);
     let (b, t) = (poses.size()[0], poses.size()[1]);
-    let posterior = model.posterior_sequence(poses, action, noise);
+    let posterior = model.posterior_sequence(poses, action, part.noise.as_ref());
     let targets = root_velocities(poses);
     let real_previous = fed_back(poses);
-    let mut state = model.initial_state(b, lengths);
+    let mut state = model.initial_state(b, &part.bones);
     let mut previous = Tensor::zeros([b, poses.size()[2]], (Kind::Float, Device::Cpu));
     let (mut rec, mut kl, mut align, mut contact) = (Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32), Tensor::from(0f32));
     for step in 0..t {
         let latent = posterior.as_ref().map(|(z, mu, logvar)| (z.select(1, step), mu.select(1, step), logvar.select(1, step)));
         let out = model.step_with_latent(step as usize, &previous, action, latent.as_ref().map(|(z, m, l)| (z, m, l)), &mut state);
-        let real = poses.select(1, step);
-        rec = rec + (&out.joints - &real).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float).sum(Kind::Float);
+        let (real, scored) = (poses.select(1, step), part.scored.select(1, step));
+        rec = rec + scored_sum(&(&out.joints - &real).pow_tensor_scalar(2).mean_dim(-1, false, Kind::Float), &scored);
         if let Some(k) = &out.kl {
-            kl = kl + k.sum(Kind::Float);
+            kl = kl + scored_sum(k, &scored);
         }
         if let Some(v) = &out.velocity {
-            align = align + align_term(v, &targets.select(1, step), opts);
+            align = align + scored_sum(&align_term(v, &targets.select(1, step), opts), &scored);
         }
-        contact = contact + contact_term(&out.joints, &previous, &real, &real_previous.select(1, step));
+        contact = contact + scored_sum(&contact_term(&out.joints, &previous, &real, &real_previous.select(1, step)), &scored);
         previous = out.joints;
     }
     Sums { rec, kl, align, contact }
@@ -312,7 +360,7 @@ pub struct CheckpointMeta {
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
 /// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
-/// for the iteration count and λ_contact, which a later sitting may change; the KL weight keeps
+/// for the iteration count, learning rate, λ_contact and window, which a later sitting may change; the KL weight keeps
 /// rising over the length it started with; Adam's moments start afresh). When `stop()` turns
 /// true (Ctrl-C), saves a checkpoint of the iterations done so far and returns. `command` and
 /// `threads` are recorded with the sitting.
@@ -326,7 +374,9 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
         let mut before: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?).with_context(|| format!("{} is not a checkpoint's train.json", meta_path.display()))?;
         before.options.kl_anneal.get_or_insert(before.options.iterations);
         before.options.iterations = opts.iterations;
+        before.options.lr = opts.lr;
         before.options.contact = opts.contact;
+        before.options.window = opts.window;
         opts = before.options.clone();
         meta = before;
     } else if weights.exists() {
@@ -335,7 +385,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     let start = meta.iteration;
     let variant = Variant::parse(&opts.variant).map_err(anyhow::Error::msg)?;
     tch::manual_seed(opts.seed as i64 + start as i64);
-    let data = MotionSet::new(clips, 60);
+    let data = MotionSet::new(clips, opts.window);
     let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, opts.actions().count()));
     if start > 0 {
         vs.load(&weights).with_context(|| format!("cannot resume from {}", weights.display()))?;
@@ -360,12 +410,11 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     for it in start..opts.iterations {
         let annealed = (it as f64 / opts.kl_anneal.unwrap_or(opts.iterations).max(1) as f64).min(1.0);
         let kl_weight = opts.kl_start + (opts.kl_end - opts.kl_start) * annealed;
-        let (poses, lengths, labels) = data.batch(&mut rng, opts.batch);
-        let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, kl_weight, None);
+        let losses = batch_loss(&model, &data.batch(&mut rng, opts.batch), &opts, kl_weight, None);
         opt.backward_step(&losses.total);
         {
             use std::io::Write;
-            let per_step = losses.total.double_value(&[]) / data.length as f64;
+            let per_step = losses.total.double_value(&[]) / losses.steps;
             let seconds = seconds_before + clock.elapsed().as_secs_f64();
             writeln!(log, "{},{per_step:.6},{:.6},{:.6},{:.6},{kl_weight:.5},{seconds:.1},{:.6}", it + 1, losses.reconstruction, losses.kl, losses.align, losses.contact)?;
         }

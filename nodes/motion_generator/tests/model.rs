@@ -1,7 +1,8 @@
 //! The model and its training loop on small data: every variant runs and starts near rest, the
 //! Lie decoders keep the body's bone lengths, the one-pass teacher-forced sequence is the
-//! step-by-step one, the loss is the paper's, every variant overfits a handful of clips,
-//! checkpoints load as tch reads them and resume, and the classifier learns the actions.
+//! step-by-step one, the loss is the paper's, a long window scores a short clip alone, every
+//! variant overfits a handful of clips, checkpoints load as tch reads them and resume, and the
+//! classifier learns the actions.
 
 use a2v_kinematics::Skeleton;
 use a2v_motion_generator::classifier::{self, Classifier};
@@ -30,7 +31,7 @@ fn fresh(variant: Variant) -> (Action2Motion, nn::VarStore) {
 #[test]
 fn training_windows_start_at_the_origin_facing_forward() {
     let data = small_set();
-    let (poses, _, _) = data.batch(&mut synthetic::Rng::new(1), 20);
+    let poses = data.batch(&mut synthetic::Rng::new(1), 20).poses;
     let first: Vec<f32> = Vec::try_from(poses.select(1, 0).flatten(0, -1)).unwrap();
     for pose in first.chunks(72) {
         assert!(pose[..3].iter().all(|v| v.abs() < 1e-5), "root at the origin");
@@ -96,7 +97,7 @@ fn lie_decoders_keep_the_bone_lengths_they_are_given() {
 fn the_one_pass_teacher_forced_sequence_is_the_step_by_step_one() {
     tch::set_num_threads(1);
     let data = small_set();
-    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(5), 4);
+    let train::Batch { poses, bones: lengths, labels, .. } = data.batch(&mut synthetic::Rng::new(5), 4);
     let action = labels.one_hot(12).to_kind(Kind::Float);
     for variant in [Variant::Plain, Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
         let (model, _vs) = fresh(variant);
@@ -126,15 +127,16 @@ fn the_loss_is_the_papers_sum_over_steps() {
     // one-pass outputs give it.
     tch::set_num_threads(1);
     let data = small_set();
-    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(8), 5);
+    let batch = data.batch(&mut synthetic::Rng::new(8), 5);
+    let (poses, lengths, labels) = (&batch.poses, &batch.bones, &batch.labels);
     let (model, _vs) = fresh(Variant::GlmiM);
     let opts = TrainOptions { teacher_forcing: 1.0, align: 10.0, align_loss: train::AlignLoss::Norm, contact: 0.5, ..TrainOptions::paper(Variant::GlmiM, 1, 5) };
     let noise = Tensor::randn([5, 12, 30], (Kind::Float, tch::Device::Cpu));
-    let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.004, Some(&noise));
-    let out = model.teacher_forced(&poses, &lengths, &labels.one_hot(12).to_kind(Kind::Float), Some(&noise));
+    let losses = batch_loss(&model, &batch, &opts, 0.004, Some(&noise));
+    let out = model.teacher_forced(poses, lengths, &labels.one_hot(12).to_kind(Kind::Float), Some(&noise));
     let value = |t: Tensor| t.double_value(&[]);
     let (b, t) = (5.0, 12.0);
-    let mse = value((&out.joints - &poses).pow_tensor_scalar(2).mean(Kind::Float)) * t;
+    let mse = value((&out.joints - poses).pow_tensor_scalar(2).mean(Kind::Float)) * t;
     let kl = value(out.kl.unwrap().sum(Kind::Float)) / b;
     let root = poses.narrow(2, 0, 3);
     let target = &root - Tensor::cat(&[root.zeros_like().narrow(1, 0, 1), root.narrow(1, 0, 11)], 1);
@@ -142,7 +144,7 @@ fn the_loss_is_the_papers_sum_over_steps() {
     // C_t: the lowest foot joint's height error, and each foot joint planted in the real motion
     // (moving under 1 cm from the frame before) charged its squared distance from where it was.
     let values = |t: &Tensor| Vec::<f32>::try_from(t.contiguous().flatten(0, -1)).unwrap();
-    let (real, made) = (values(&poses), values(&out.joints));
+    let (real, made) = (values(poses), values(&out.joints));
     let at = |v: &[f32], s: usize, f: usize, j: usize| nalgebra::Vector3::from_fn(|a, _| v[((s * 12 + f) * 24 + j) * 3 + a] as f64);
     let feet = [7, 8, 10, 11];
     let (mut contact, mut planted) = (0.0, 0);
@@ -169,21 +171,50 @@ fn the_loss_is_the_papers_sum_over_steps() {
 }
 
 #[test]
+fn a_window_past_a_short_clip_scores_the_clip_alone() {
+    // A clip cut to 80 frames, in a 150-frame window, is scored over its 80 frames; one cut to
+    // 40, over the paper's 60 (its last pose repeated, as the evaluation's real windows are):
+    // the loss is that of a window ending there, teacher-forced or fed its own outputs.
+    tch::set_num_threads(1);
+    tch::manual_seed(9);
+    let (model, _vs) = fresh(Variant::GlmiM);
+    let clip = clips(&[(7, 0)]).remove(0);
+    assert!(clip.frames.len() > 80, "a clip of {} frames", clip.frames.len());
+    for (frames, scored) in [(80, 80), (40, 60)] {
+        let cut = [Clip { frames: clip.frames[..frames].to_vec(), ..clip.clone() }];
+        let (long, short) = (MotionSet::new(&cut, 150).batch(&mut synthetic::Rng::new(1), 1), MotionSet::new(&cut, scored).batch(&mut synthetic::Rng::new(1), 1));
+        assert_eq!(long.scored.sum(Kind::Float).int64_value(&[]), scored as i64);
+        let noise = Tensor::randn([1, 150, 30], (Kind::Float, tch::Device::Cpu));
+        for teacher_forcing in [1.0, 0.0] {
+            let opts = TrainOptions { teacher_forcing, contact: 0.5, ..TrainOptions::paper(Variant::GlmiM, 1, 1) };
+            let of = |batch: &train::Batch| {
+                let steps = batch.poses.size()[1];
+                let losses = batch_loss(&model, batch, &opts, 0.004, Some(&noise.narrow(1, 0, steps)));
+                (losses.total.double_value(&[]), losses.reconstruction, losses.steps)
+            };
+            let ((long_total, long_rec, long_steps), (short_total, short_rec, _)) = (of(&long), of(&short));
+            assert!((long_total - short_total).abs() < 1e-5 * short_total && (long_rec - short_rec).abs() < 1e-6, "{frames} frames, p_tf {teacher_forcing}: loss {long_total} against {short_total}");
+            assert_eq!(long_steps, scored as f64);
+        }
+    }
+}
+
+#[test]
 fn every_variant_overfits_a_handful_of_clips() {
     // Four windows seen again and again, fed their real poses: the teacher-forced error falls
     // to near zero in a bounded number of steps (what a model that cannot learn never does).
     tch::set_num_threads(1);
     let data = small_set();
-    let (poses, lengths, labels) = data.batch(&mut synthetic::Rng::new(4), 4);
+    let batch = data.batch(&mut synthetic::Rng::new(4), 4);
     for variant in [Variant::Plain, Variant::Lie, Variant::GlmiM, Variant::GlmiR] {
         tch::manual_seed(4);
         let (model, vs) = fresh(variant);
         let opts = TrainOptions { teacher_forcing: 1.0, ..TrainOptions::paper(variant, 1, 4) };
         let mut opt = nn::Adam::default().build(&vs, 3e-3).unwrap();
-        let first = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.0, None).reconstruction;
+        let first = batch_loss(&model, &batch, &opts, 0.0, None).reconstruction;
         let mut last = first;
         for _ in 0..400 {
-            let losses = batch_loss(&model, &poses, &lengths, &labels, &opts, 0.0, None);
+            let losses = batch_loss(&model, &batch, &opts, 0.0, None);
             opt.backward_step(&losses.total);
             last = losses.reconstruction;
         }
@@ -212,11 +243,13 @@ fn checkpoints_load_as_tch_reads_them_and_resume() {
     // A second run into the same folder is refused rather than overwriting it; --resume goes on.
     let again = train::train(&clips, opts.clone(), &dir, false, ("again".into(), 1), || false);
     assert!(again.unwrap_err().to_string().contains("--resume"));
-    // Resuming takes the checkpoint's own options (its variant here), the new iteration count
-    // and contact weight.
-    train::train(&clips, TrainOptions { iterations: 4, contact: 0.25, ..TrainOptions::paper(Variant::GlmiM, 9, 9) }, &dir, true, ("second".into(), 2), || false).unwrap();
+    // Resuming takes the checkpoint's own options (its variant here), the new iteration count,
+    // learning rate, contact weight and window.
+    let later = TrainOptions { iterations: 4, lr: 5e-5, contact: 0.25, window: 90, ..TrainOptions::paper(Variant::GlmiM, 9, 9) };
+    train::train(&clips, later, &dir, true, ("second".into(), 2), || false).unwrap();
     let resumed = train::load(&dir).unwrap().meta;
-    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), resumed.options.variant.as_str(), resumed.options.contact), (4, 8, 2, "lie", 0.25));
+    let o = &resumed.options;
+    assert_eq!((resumed.iteration, resumed.samples, resumed.sittings.len(), o.variant.as_str(), o.lr, o.contact, o.window), (4, 8, 2, "lie", 5e-5, 0.25, 90));
     assert_eq!((resumed.sittings[1].command.as_str(), resumed.sittings[1].from_iteration, resumed.sittings[1].threads), ("second", 2, 2));
     let log = std::fs::read_to_string(dir.join("losses.csv")).unwrap();
     assert_eq!(log.lines().count(), 5);
@@ -253,9 +286,9 @@ fn the_classifier_learns_to_tell_actions_apart() {
     // The initial weights come from libtorch's global generator, which the file's other tests
     // draw from at the same time: 40 steps left one start in twelve at 0.90, 80 none under 0.96.
     for _ in 0..80 {
-        let (poses, _, labels) = data.batch(&mut rng, 24);
-        let (_, logits) = net.forward(&poses);
-        opt.backward_step(&logits.cross_entropy_for_logits(&labels));
+        let batch = data.batch(&mut rng, 24);
+        let (_, logits) = net.forward(&batch.poses);
+        opt.backward_step(&logits.cross_entropy_for_logits(&batch.labels));
     }
     let accuracy = classifier::accuracy(&net, &data, &mut rng, 60);
     assert!(accuracy > 0.9, "three actions, accuracy {accuracy}");
