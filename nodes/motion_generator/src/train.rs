@@ -1,5 +1,5 @@
 //! Training action2motion as the paper and its release do: random 60-frame windows of the
-//! training clips; each sequence teacher-forced (fed the real previous poses) with probability
+//! training clips (or longer ones, which score a short clip only up to its end); each sequence teacher-forced (fed the real previous poses) with probability
 //! p_tf, else fed its own outputs (gradients flow through what is fed back, as in the release);
 //! loss Σ_t [MSE_t + λ_kl·KL_t + λ_align·‖V − V̂‖ + λ_contact·C_t] per sequence (MSE per
 //! coordinate, KL summed over z, C the feet's ground contact, not in the paper), λ_kl annealed
@@ -149,7 +149,7 @@ impl MotionSet {
 
     /// A batch of random windows. Each window starts with its root at the origin and the body
     /// facing +Z (turned about the vertical), so that a heading is not something the model must
-    /// learn per action; shorter clips repeat their last pose.
+    /// learn per action; shorter clips repeat their last pose (scored up to [`WINDOW`]).
     pub fn batch(&self, rng: &mut Rng, size: usize) -> Batch {
         let t = self.length;
         let skeleton = Skeleton::humanact12();
