@@ -89,38 +89,39 @@ fn held_out_motion_capture_walks_and_runs_on_the_ground_facing_ahead() {
     assert!(shown.grounded >= 0.6 && shown.facing >= 0.9, "held-out run: grounded or facing too seldom");
 }
 
-/// `count` streams of the built-in models' `action`, `length` frames each, as the node makes them.
+/// `count` streams of the built-in models' `action`, `length` frames each, as the node makes them
+/// (or a checkpoint's, with A2V_POSTURE_MODEL naming its folder, to judge it before shipping).
 fn generated(action: &str, count: usize, length: usize) -> Vec<Motion> {
     tch::set_num_threads(1);
+    let catalogue = || std::env::var_os("A2V_POSTURE_MODEL").map_or_else(Catalogue::shipped, |dir| Catalogue::folder(dir.as_ref())).unwrap();
     (0..count as u64)
         .map(|seed| {
             let spec = ClipSpec { action: action.into(), seed, length, bone_scale: 1.0 };
-            let mut stream = MotionStream::new(Catalogue::shipped().unwrap(), spec, false).unwrap();
+            let mut stream = MotionStream::new(catalogue(), spec, false).unwrap();
             std::iter::from_fn(|| stream.next_frame()).map(|f| f.positions).collect()
         })
         .collect()
 }
 
-/// The built-in models' walks and runs keep the head up and face where they go, and stand on
-/// the floor as often as the shipped GLMI-M does (walks 72–86 % of frames, runs 68 % against the
-/// real 74 %); the ignored test below holds them to issue 20's targets.
+/// The built-in models' walks and runs keep the head up, face where they go (issue 20's 90 %)
+/// and stand on the floor as often as the shipped GLMI-M does (walks 87–97 % of frames, runs
+/// 73 % against the real 74 %); the ignored test below holds them to issue 20's 90 %.
 #[test]
 fn the_built_in_models_keep_the_head_up_face_where_they_go_and_mostly_stand() {
     for action in WALKS.into_iter().chain(["run"]) {
         let shown = judge(&format!("generated {action}"), &generated(action, 6, 120));
-        let facing = if ["walk", "walk_turn_left"].contains(&action) { 0.9 } else { 0.75 };
-        assert!(shown.facing >= facing, "generated {action}: faces ahead in {:.0} % of moving frames", shown.facing * 100.0);
-        let grounded = if action == "run" { 0.6 } else { 0.65 };
+        assert!(shown.facing >= 0.9, "generated {action}: faces ahead in {:.0} % of moving frames", shown.facing * 100.0);
+        let grounded = if action == "run" { 0.6 } else { 0.8 };
         assert!(shown.grounded >= grounded, "generated {action}: a foot on the ground in {:.0} % of frames", shown.grounded * 100.0);
     }
 }
 
-/// Issue 20's targets for the rendered demo, not met yet: the built-in GLMI-M's stance foot
-/// bobs a few centimetres and its body drifts up past the 3 s it was trained on, so its walks
-/// have a foot on the ground in 72–86 % of frames; its right turns and runs face ahead in 81 %
-/// and 89 % (docs/RESULTS.md). `cargo test --test posture -- --ignored` runs it.
+/// Issue 20's ground contact target for the rendered demo, not met yet: the built-in GLMI-M's
+/// lowest foot rises 3–7 cm for a frame or two about once a step in some streams, so its
+/// straight walks and left turns have a foot on the ground in 87 % of frames (docs/RESULTS.md).
+/// `cargo test --test posture -- --ignored` runs it.
 #[test]
-#[ignore = "issue 20's ground-contact and facing targets are not met yet (docs/RESULTS.md)"]
+#[ignore = "issue 20's ground-contact target is not met yet (docs/RESULTS.md)"]
 fn the_built_in_models_walk_and_run_on_the_ground() {
     let data = Dataset::load("bandai_namco", "actions").unwrap();
     let mut failures = Vec::new();
