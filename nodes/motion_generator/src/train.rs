@@ -360,8 +360,9 @@ pub struct CheckpointMeta {
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
 /// resuming from a checkpoint there if `resume` (the options then come from the checkpoint, but
-/// for the iteration count, learning rate, λ_contact and window, which a later sitting may change; the KL weight keeps
-/// rising over the length it started with; Adam's moments start afresh). When `stop()` turns
+/// for the iteration count, learning rate, λ_contact and window, which a later sitting may
+/// change; the KL weight keeps rising over the length it started with; Adam's moments start
+/// afresh). When `stop()` turns
 /// true (Ctrl-C), saves a checkpoint of the iterations done so far and returns. `command` and
 /// `threads` are recorded with the sitting.
 pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, sitting: (String, i32), stop: impl Fn() -> bool) -> Result<PathBuf> {
