@@ -9,7 +9,7 @@ use tch::{Kind, Tensor};
 use crate::data::FPS;
 
 /// HumanAct12's feet, each as (ankle, toe): left (7, 10) and right (8, 11).
-const FEET: [[usize; 2]; 2] = [[7, 10], [8, 11]];
+pub const FEET: [[usize; 2]; 2] = [[7, 10], [8, 11]];
 /// The supporting foot counts as in contact while its lowest joint is within this height of the
 /// lowest any foot joint reaches in the motion.
 const CONTACT_HEIGHT: f64 = 0.05;

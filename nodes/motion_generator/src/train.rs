@@ -260,8 +260,6 @@ fn scored_sum(x: &Tensor, scored: &Tensor) -> Tensor {
     (x * scored.reshape_as(x)).sum(Kind::Float)
 }
 
-/// HumanAct12's ankles and feet: the joints that meet the ground.
-const FEET: [i64; 4] = [7, 8, 10, 11];
 /// A real foot joint that moves less than this in a frame (0.2 m/s at 20 fps) is planted.
 const PLANTED: f64 = 0.01;
 
@@ -273,7 +271,8 @@ const PLANTED: f64 = 0.01;
 /// `joints`, `previous` (the poses fed back), `real`, `real_previous`: `[…, 3J]`; the result is
 /// flat, a value a frame.
 fn contact_term(joints: &Tensor, previous: &Tensor, real: &Tensor, real_previous: &Tensor) -> Tensor {
-    let index = Tensor::from_slice(&FEET);
+    let foot_joints: Vec<i64> = crate::gait::FEET.as_flattened().iter().map(|&j| j as i64).collect();
+    let index = Tensor::from_slice(&foot_joints);
     let feet = |x: &Tensor| x.reshape([-1, 24, 3]).index_select(1, &index);
     let (out, fed, target) = (feet(joints), feet(previous), feet(real));
     let lowest = |f: &Tensor| f.select(2, 1).amin(1, false);
