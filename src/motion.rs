@@ -326,6 +326,10 @@ pub struct EvalArgs {
     repetitions: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Sample every model at this temperature (the prior's noise scale) [default: each
+    /// model's own, from its train.json].
+    #[arg(long)]
+    temperature: Option<f64>,
     /// Also write the table to this Markdown file.
     #[arg(long)]
     table: Option<PathBuf>,
@@ -336,8 +340,12 @@ pub fn eval(args: EvalArgs) -> Result<()> {
     let actions = info.actions();
     let data = Dataset::load(&info.dataset, &info.labels)?;
     let mut loaded: Vec<(String, train::Trained)> = Vec::new();
+    if let Some(t) = args.temperature {
+        anyhow::ensure!(t.is_finite() && t >= 0.0, "--temperature {t} is not a noise scale of 0 or more");
+    }
     for path in &args.models {
-        let trained = train::load(path)?;
+        let mut trained = train::load(path)?;
+        trained.model.temperature = args.temperature.unwrap_or(trained.model.temperature);
         let options = trained.options();
         anyhow::ensure!(
             options.actions() == actions && options.dataset == info.dataset,
@@ -348,7 +356,8 @@ pub fn eval(args: EvalArgs) -> Result<()> {
             info.labels,
             info.dataset
         );
-        loaded.push((format!("{} ({})", options.variant, path.display()), trained));
+        let at = if trained.model.temperature == 1.0 { String::new() } else { format!(", temperature {}", trained.model.temperature) };
+        loaded.push((format!("{} ({}{at})", options.variant, path.display()), trained));
     }
     let models: Vec<(String, &Action2Motion)> = loaded.iter().map(|(n, t)| (n.clone(), &t.model)).collect();
     let locomotion: Vec<usize> = actions.names.iter().enumerate().filter(|(_, a)| eval::is_locomotion(a)).map(|(i, _)| i).collect();

@@ -103,25 +103,12 @@ fn generated(action: &str, count: usize, length: usize) -> Vec<Motion> {
         .collect()
 }
 
-/// The built-in models' walks and runs keep the head up, face where they go (issue 20's 90 %)
-/// and stand on the floor as often as the shipped GLMI-M does (walks 87–97 % of frames, runs
-/// 73 % against the real 74 %); the ignored test below holds them to issue 20's 90 %.
+/// Issue 20's targets for the rendered demo: the built-in models' walks and turns keep a foot
+/// on the ground in 90 % of frames and face where they go, their runs stand as often as the
+/// real ones less 15 points (a run is in flight a third of the time), and all keep the head up.
+/// The GLMI-M passes at the temperature it ships with (0.75); at the paper's 1 its straight
+/// walks stand in 87 % (docs/RESULTS.md).
 #[test]
-fn the_built_in_models_keep_the_head_up_face_where_they_go_and_mostly_stand() {
-    for action in WALKS.into_iter().chain(["run"]) {
-        let shown = judge(&format!("generated {action}"), &generated(action, 6, 120));
-        assert!(shown.facing >= 0.9, "generated {action}: faces ahead in {:.0} % of moving frames", shown.facing * 100.0);
-        let grounded = if action == "run" { 0.6 } else { 0.8 };
-        assert!(shown.grounded >= grounded, "generated {action}: a foot on the ground in {:.0} % of frames", shown.grounded * 100.0);
-    }
-}
-
-/// Issue 20's ground contact target for the rendered demo, not met yet: the built-in GLMI-M's
-/// lowest foot rises 3–7 cm for a frame or two about once a step in some streams, so its
-/// straight walks and left turns have a foot on the ground in 87 % of frames (docs/RESULTS.md).
-/// `cargo test --test posture -- --ignored` runs it.
-#[test]
-#[ignore = "issue 20's ground-contact target is not met yet (docs/RESULTS.md)"]
 fn the_built_in_models_walk_and_run_on_the_ground() {
     let data = Dataset::load("bandai_namco", "actions").unwrap();
     let mut failures = Vec::new();

@@ -237,7 +237,7 @@ mod tests {
         if let Some(w) = weights {
             vs.copy(w).unwrap();
         }
-        Trained { model, vs, meta: CheckpointMeta { iteration: 0, options, samples: 0, seconds: 0.0, sittings: vec![] } }
+        Trained { model, vs, meta: CheckpointMeta { iteration: 0, options, samples: 0, seconds: 0.0, sittings: vec![], temperature: 1.0 } }
     }
 
     /// A stream over an untrained model whose weights are a copy of `weights` (if given), so

@@ -355,6 +355,14 @@ pub struct CheckpointMeta {
     pub seconds: f64,
     #[serde(default)]
     pub sittings: Vec<Sitting>,
+    /// The temperature the model's motions are sampled at ([`Action2Motion::temperature`]):
+    /// chosen after training by measuring it (docs/RESULTS.md), 1 for a fresh run.
+    #[serde(default = "paper_temperature")]
+    pub temperature: f64,
+}
+
+fn paper_temperature() -> f64 {
+    1.0
 }
 
 /// Trains into `out` (checkpoint `model.safetensors`, `train.json`, `losses.csv`, `losses.png`),
@@ -369,7 +377,7 @@ pub fn train(clips: &[Clip], mut opts: TrainOptions, out: &Path, resume: bool, s
     let weights = out.join("model.safetensors");
     let meta_path = out.join("train.json");
     let mut vs = nn::VarStore::new(Device::Cpu);
-    let mut meta = CheckpointMeta { iteration: 0, options: opts.clone(), samples: 0, seconds: 0.0, sittings: vec![] };
+    let mut meta = CheckpointMeta { iteration: 0, options: opts.clone(), samples: 0, seconds: 0.0, sittings: vec![], temperature: paper_temperature() };
     if resume && weights.exists() {
         let mut before: CheckpointMeta = serde_json::from_str(&std::fs::read_to_string(&meta_path)?).with_context(|| format!("{} is not a checkpoint's train.json", meta_path.display()))?;
         before.options.kl_anneal.get_or_insert(before.options.iterations);
@@ -480,7 +488,9 @@ pub(crate) fn from_bytes(meta: &str, weights: &[u8]) -> Result<Trained> {
     let meta: CheckpointMeta = serde_json::from_str(meta)?;
     let variant = Variant::parse(&meta.options.variant).map_err(anyhow::Error::msg)?;
     let vs = nn::VarStore::new(Device::Cpu);
-    let model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.actions().count()));
+    let mut model = Action2Motion::new(&vs.root(), ModelConfig::paper(variant, meta.options.actions().count()));
+    anyhow::ensure!(meta.temperature.is_finite() && meta.temperature >= 0.0, "temperature {} is not a noise scale of 0 or more", meta.temperature);
+    model.temperature = meta.temperature;
     fill_from_safetensors(&vs, weights)?;
     Ok(Trained { model, vs, meta })
 }

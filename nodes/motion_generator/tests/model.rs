@@ -294,3 +294,23 @@ fn the_classifier_learns_to_tell_actions_apart() {
     assert!(accuracy > 0.9, "three actions, accuracy {accuracy}");
 }
 
+
+#[test]
+fn the_temperature_scales_the_priors_noise() {
+    // At temperature 0 every draw is the prior's mean, so any two are one motion; at 1 they
+    // differ, and at 0.5 they differ less.
+    tch::set_num_threads(1);
+    let (mut model, _vs) = fresh(Variant::GlmiM);
+    let request = Request::action(3, 20, Skeleton::humanact12().rest_lengths.clone());
+    let spread = |model: &Action2Motion| {
+        tch::manual_seed(4);
+        let motions = sample::generate(model, &request, 2);
+        motions[0].iter().zip(&motions[1]).flat_map(|(a, b)| a.iter().zip(b).map(|(p, q)| (p - q).norm())).fold(0.0, f64::max)
+    };
+    let at_one = spread(&model);
+    model.temperature = 0.5;
+    let at_half = spread(&model);
+    model.temperature = 0.0;
+    let at_zero = spread(&model);
+    assert!(at_zero < 1e-6 && at_half > 1e-4 && at_half < at_one, "largest joint gap between two draws: {at_zero} at 0, {at_half} at 0.5, {at_one} at 1");
+}

@@ -156,6 +156,9 @@ pub struct Action2Motion {
     gen_embed: nn::Linear,
     generator: nn::GRU,
     pub decoder: PoseDecoder,
+    /// The scale of the prior's noise ε when sampling (1: the paper's draw). Below 1 trades
+    /// variety for steadier motion; training's posterior draws are never scaled.
+    pub temperature: f64,
 }
 
 impl Action2Motion {
@@ -173,6 +176,7 @@ impl Action2Motion {
             generator: gru(vs / "generator", cfg.hidden, cfg.hidden, 2),
             decoder: PoseDecoder::new(&(vs / "decoder"), &cfg),
             cfg,
+            temperature: 1.0,
         }
     }
 
@@ -207,9 +211,9 @@ impl Action2Motion {
                     Some(real) => {
                         let (mu_q, logvar_q, s) = posterior.step(&Tensor::cat(&[real, &condition], 1), &state.posterior);
                         state.posterior = s;
-                        (sample(&mu_q, &logvar_q, None), Some(gaussian_kl(&mu_q, &logvar_q, &mu_p, &logvar_p)))
+                        (sample(&mu_q, &logvar_q, None, 1.0), Some(gaussian_kl(&mu_q, &logvar_q, &mu_p, &logvar_p)))
                     }
-                    None => (sample(&mu_p, &logvar_p, noise), None),
+                    None => (sample(&mu_p, &logvar_p, noise, self.temperature), None),
                 }
             }
             // CondGRU: noise the model does not learn to shape.
@@ -234,7 +238,7 @@ impl Action2Motion {
             (Some(prior), Some(posterior)) => {
                 let (mu_p, logvar_p) = prior.seq(&prior_in);
                 let (mu_q, logvar_q) = posterior.seq(&Tensor::cat(&[poses, &condition], 2));
-                (sample(&mu_q, &logvar_q, noise), Some(gaussian_kl(&mu_q, &logvar_q, &mu_p, &logvar_p)))
+                (sample(&mu_q, &logvar_q, noise, 1.0), Some(gaussian_kl(&mu_q, &logvar_q, &mu_p, &logvar_p)))
             }
             _ => (noise.map(Tensor::shallow_clone).unwrap_or_else(|| Tensor::randn([b, t, self.cfg.z], (Kind::Float, poses.device()))), None),
         };
@@ -251,7 +255,7 @@ impl Action2Motion {
         let t = poses.size()[1] as usize;
         let condition = Tensor::stack(&(0..t).map(|s| self.condition(action, s)).collect::<Vec<_>>(), 1);
         let (mu, logvar) = posterior.seq(&Tensor::cat(&[poses, &condition], 2));
-        Some((sample(&mu, &logvar, noise), mu, logvar))
+        Some((sample(&mu, &logvar, noise, 1.0), mu, logvar))
     }
 
     /// One step fed its own previous output, with the posterior's latent `z` `[B, z]` and its
@@ -274,7 +278,6 @@ impl Action2Motion {
     }
 }
 
-/// z = μ + σ·ε, with ε drawn afresh unless given.
 /// The poses fed back before each frame of `poses` `[B, T, 3J]` when they are the real ones:
 /// zeros (the origin every window starts at), then each frame's predecessor.
 pub(crate) fn fed_back(poses: &Tensor) -> Tensor {
@@ -282,9 +285,10 @@ pub(crate) fn fed_back(poses: &Tensor) -> Tensor {
     Tensor::cat(&[poses.zeros_like().narrow(1, 0, 1), poses.narrow(1, 0, t - 1)], 1)
 }
 
-fn sample(mu: &Tensor, logvar: &Tensor, noise: Option<&Tensor>) -> Tensor {
+/// z = μ + σ·τ·ε at temperature τ, with ε drawn afresh unless given.
+fn sample(mu: &Tensor, logvar: &Tensor, noise: Option<&Tensor>, temperature: f64) -> Tensor {
     let eps = noise.map(Tensor::shallow_clone).unwrap_or_else(|| mu.randn_like());
-    mu + (logvar * 0.5).exp() * eps
+    mu + (logvar * 0.5).exp() * eps * temperature
 }
 
 /// KL(N(mu_q, σ_q²) ‖ N(mu_p, σ_p²)), summed over z (the last dimension).
