@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 367873091
+    nanoseconds: 321225606
   starting_time:
-    nanoseconds_since_epoch: 1797903909094549690
+    nanoseconds_since_epoch: 1797912837574667820
   message_count: 354
   topics_with_message_count:
   - topic_metadata:
@@ -498,9 +498,9 @@ rosbag2_bagfile_information:
   files:
   - path: bag_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797903909094549690
+      nanoseconds_since_epoch: 1797912837574667820
     duration:
-      nanoseconds: 367873091
+      nanoseconds: 321225606
     message_count: 354
   custom_data: {}
   ros_distro: jazzy
