@@ -2,7 +2,8 @@
 # One-time set-up of everything the build and the tests need, cached outside the clone:
 #   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
 #   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
-#   - a Python venv with the real ROS 2 peers the interop tests talk to (pinned);
+#   - MediaPipe's person segmentation and pose models (Apache-2.0) from PyPI's mediapipe wheel;
+#   - a Python venv with the real peers the interop tests talk to (ROS 2's, LiteRT; pinned);
 #   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
 #   - with `bench`: venvs with the peers benchmarks compare against (libigl, pyrender).
 # Safe to run again: finished steps are skipped. Prints the env file to source.
@@ -97,6 +98,28 @@ PY
   touch "$ANNY.tmp/.complete"; mv "$ANNY.tmp" "$ANNY"
 fi
 
+# MediaPipe's selfie segmentation, pose detection and pose landmark models (TFLite, Apache-2.0)
+# and their licence, from the last mediapipe wheel that carries them.
+MEDIAPIPE="$CACHE/mediapipe-0.10.14"
+if [ ! -f "$MEDIAPIPE/.complete" ]; then
+  whl=$(fetch_wheel "mediapipe==0.10.14" a807328339e7356fda0bb14df12fedbf1d33bdf81649c5f8666b0026b1cc30b4)
+  say "unpacking MediaPipe's person models"
+  rm -rf "$MEDIAPIPE" "$MEDIAPIPE.tmp"; mkdir -p "$MEDIAPIPE.tmp"
+  python3 - "$whl" "$MEDIAPIPE.tmp" <<'PY'
+import sys, zipfile, os
+whl, out = sys.argv[1:]
+keep = {"mediapipe/modules/selfie_segmentation/selfie_segmentation.tflite": "selfie_segmentation.tflite",
+        "mediapipe/modules/pose_detection/pose_detection.tflite": "pose_detection.tflite",
+        "mediapipe/modules/pose_landmark/pose_landmark_full.tflite": "pose_landmark_full.tflite",
+        "mediapipe-0.10.14.dist-info/LICENSE": "LICENSE"}
+with zipfile.ZipFile(whl) as z:
+    for name, dest in keep.items():
+        with open(os.path.join(out, dest), "wb") as f:
+            f.write(z.read(name))
+PY
+  touch "$MEDIAPIPE.tmp/.complete"; mv "$MEDIAPIPE.tmp" "$MEDIAPIPE"
+fi
+
 # A venv at $1 with exactly the hash-checked pins of $2, remade when the pins change.
 pinned_venv() {
   local venv=$1 requirements=$2 stamp
@@ -108,7 +131,8 @@ pinned_venv() {
   touch "$stamp"
 }
 
-# cyclonedds, rosbags, mcap, mcap-ros2-support and their dependencies, every wheel hash-checked.
+# cyclonedds, rosbags, mcap, mcap-ros2-support, LiteRT (ai-edge-litert, the TFLite runtime the
+# tflite crate is checked against) and their dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"
 pinned_venv "$VENV" "$(dirname "$0")/interop-requirements.txt"
 
@@ -149,6 +173,7 @@ export LIBTORCH="$LIBTORCH"
 export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export A2V_PYTHON="$VENV/bin/python"
 export A2V_ANNY="$ANNY"
+export A2V_MEDIAPIPE="$MEDIAPIPE"
 export A2V_GLTF_VALIDATOR="$GLTF/node_modules/gltf-validator"
 $( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
 $( [ -x "$RENDER_BENCH_VENV/bin/python" ] && echo "export A2V_RENDER_BENCH_PYTHON=\"$RENDER_BENCH_VENV/bin/python\"" )

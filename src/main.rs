@@ -15,6 +15,7 @@ mod bench;
 mod motion;
 mod realtime;
 mod render;
+mod tflite_bench;
 
 #[derive(Parser)]
 #[command(name = "a2v", version, about = "action2video as a ROS 2 node graph")]
@@ -143,6 +144,13 @@ enum BenchCommand {
         seconds: f64,
         #[arg(long, default_value = "out/bench")]
         dir: PathBuf,
+    },
+    /// MediaPipe's person models (set-up's A2V_MEDIAPIPE) on libtorch beside LiteRT (set-up's
+    /// venv), one thread each.
+    Tflite {
+        /// Timed runs per model.
+        #[arg(long, default_value_t = 20)]
+        runs: usize,
     },
     /// CDR encode/decode of a 1024×1024 rgb8 image.
     Cdr {
@@ -340,6 +348,12 @@ async fn run(cli: Cli) -> Result<()> {
             BenchCommand::Render { frames, picture, no_pyrender } => {
                 let python = (!no_pyrender).then(|| std::env::var("A2V_RENDER_BENCH_PYTHON").context("A2V_RENDER_BENCH_PYTHON is unset: run `source \"$(bash scripts/setup.sh bench)\"`, or pass --no-pyrender")).transpose()?;
                 print!("{}", tokio::task::spawn_blocking(move || render::bench(frames, &picture, python.as_deref())).await??);
+                Ok(())
+            }
+            BenchCommand::Tflite { runs } => {
+                let dir = std::env::var_os("A2V_MEDIAPIPE").context("A2V_MEDIAPIPE is unset: run `source \"$(bash scripts/setup.sh)\"`")?;
+                let python = std::env::var("A2V_PYTHON").context("A2V_PYTHON is unset: run `source \"$(bash scripts/setup.sh)\"`")?;
+                print!("{}", tflite_bench::bench(std::path::Path::new(&dir), runs, &python)?);
                 Ok(())
             }
             BenchCommand::Cdr { iterations } => {
