@@ -3,6 +3,7 @@
 #   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
 #   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
 #   - MediaPipe's person segmentation and pose models (Apache-2.0) from PyPI's mediapipe wheel;
+#   - photos of people for the tests, from Debian's opencv-doc samples (Apache-2.0/BSD-3-Clause);
 #   - a Python venv with the real peers the interop tests talk to (ROS 2's, LiteRT; pinned);
 #   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
 #   - with `bench`: venvs with the peers benchmarks compare against (libigl, pyrender).
@@ -120,6 +121,26 @@ PY
   touch "$MEDIAPIPE.tmp/.complete"; mv "$MEDIAPIPE.tmp" "$MEDIAPIPE"
 fi
 
+# Photos of people nobody here made, for the person tests: OpenCV's sample images as Debian's
+# opencv-doc package ships them (its copyright file beside them).
+PHOTOS="$CACHE/opencv-samples-4.6.0"
+if [ ! -f "$PHOTOS/.complete" ]; then
+  deb="$CACHE/wheels/opencv-doc_4.6.0+dfsg-12_all.deb"
+  sha=4b12681df35878207ac7097dc66184b2ae552e4bf4ddd2af04a0f03ed0b8682a
+  if ! echo "$sha  $deb" | sha256sum -c --quiet - >/dev/null 2>&1; then
+    say "downloading Debian's opencv-doc (OpenCV's sample photos)"
+    (cd "$CACHE/wheels" && { apt-get download -q opencv-doc=4.6.0+dfsg-12 >&2 || { [ "$(id -u)" = 0 ] && apt-get update -q >&2 && apt-get download -q opencv-doc=4.6.0+dfsg-12 >&2; }; })
+    echo "$sha  $deb" | sha256sum -c --quiet - || { say "checksum mismatch for $deb"; exit 1; }
+  fi
+  rm -rf "$PHOTOS" "$PHOTOS.tmp"; mkdir -p "$PHOTOS.tmp"
+  dpkg-deb --fsys-tarfile "$deb" | tar -x -C "$PHOTOS.tmp" --wildcards --strip-components=7 \
+    ./usr/share/doc/opencv-doc/examples/data/basketball1.png ./usr/share/doc/opencv-doc/examples/data/basketball2.png \
+    ./usr/share/doc/opencv-doc/examples/data/messi5.jpg ./usr/share/doc/opencv-doc/examples/data/fruits.jpg \
+    ./usr/share/doc/opencv-doc/examples/data/home.jpg
+  dpkg-deb --fsys-tarfile "$deb" | tar -xO ./usr/share/doc/opencv-doc/copyright > "$PHOTOS.tmp/copyright"
+  touch "$PHOTOS.tmp/.complete"; mv "$PHOTOS.tmp" "$PHOTOS"
+fi
+
 # A venv at $1 with exactly the hash-checked pins of $2, remade when the pins change.
 pinned_venv() {
   local venv=$1 requirements=$2 stamp
@@ -174,6 +195,7 @@ export LD_LIBRARY_PATH="$LIBTORCH/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export A2V_PYTHON="$VENV/bin/python"
 export A2V_ANNY="$ANNY"
 export A2V_MEDIAPIPE="$MEDIAPIPE"
+export A2V_TEST_PHOTOS="$PHOTOS"
 export A2V_GLTF_VALIDATOR="$GLTF/node_modules/gltf-validator"
 $( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
 $( [ -x "$RENDER_BENCH_VENV/bin/python" ] && echo "export A2V_RENDER_BENCH_PYTHON=\"$RENDER_BENCH_VENV/bin/python\"" )

@@ -17,6 +17,7 @@ pub mod ros;
 pub mod node;
 pub mod raster;
 pub mod photo;
+pub mod person;
 pub mod fit;
 pub mod synthetic;
 pub mod texture;

@@ -1,0 +1,26 @@
+"""MediaPipe's own BlazePose (the mediapipe 0.10.14 wheel's Pose solution, full model, static
+images) on the test photos: its 33 landmarks in pixels and its mask's area, the reference
+nodes/avatar/tests/people.rs holds ours to. Not run by the tests (the wheel pulls in jax and
+OpenCV); regenerate with
+
+    python3 -m venv /tmp/mp && /tmp/mp/bin/pip install mediapipe==0.10.14 "numpy<2"
+    /tmp/mp/bin/python tests/interop/mediapipe/reference.py "$A2V_TEST_PHOTOS" > tests/interop/mediapipe/reference.json
+"""
+import json, sys
+
+import cv2
+import mediapipe as mp
+
+photos = sys.argv[1]
+out = {}
+for name in ["basketball1.png", "basketball2.png", "messi5.jpg"]:
+    rgb = cv2.cvtColor(cv2.imread(f"{photos}/{name}"), cv2.COLOR_BGR2RGB)
+    h, w = rgb.shape[:2]
+    with mp.solutions.pose.Pose(static_image_mode=True, model_complexity=1, enable_segmentation=True) as pose:
+        found = pose.process(rgb)
+    out[name] = {
+        "landmarks": [[round(l.x * w, 2), round(l.y * h, 2), round(l.visibility, 3)] for l in found.pose_landmarks.landmark],
+        "mask_pixels": int((found.segmentation_mask > 0.5).sum()),
+    }
+json.dump({"mediapipe": mp.__version__, "photos": out}, sys.stdout)
+print()
