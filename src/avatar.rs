@@ -41,7 +41,8 @@ pub struct BuildArgs {
     /// A mask image of the same size, white on the person.
     #[arg(long)]
     mask: Option<PathBuf>,
-    /// OpenPose JSON (BODY_25 or COCO-18) with the person's 2D keypoints.
+    /// OpenPose JSON (BODY_25 or COCO-18) with the person's 2D keypoints [default: the
+    /// landmarks MediaPipe's models find in the photo].
     #[arg(long)]
     keypoints: Option<PathBuf>,
     /// The person's height in metres: one photo cannot tell size, only proportions.
@@ -131,9 +132,12 @@ fn build(args: BuildArgs) -> Result<()> {
     use a2v_avatar::{build, fit::Keypoints, gltf, photo::Photo};
     let clock = std::time::Instant::now();
     let photo = Photo::load(&args.image, args.mask.as_deref())?;
+    for note in &photo.notes {
+        eprintln!("{}: {note}", args.image.display());
+    }
     let keypoints = match &args.keypoints {
         Some(k) => Keypoints::parse(&std::fs::read_to_string(k).with_context(|| format!("cannot read {}", k.display()))?).with_context(|| k.display().to_string())?,
-        None => Keypoints::default(),
+        None => photo.person.as_ref().map(|p| p.keypoints()).unwrap_or_default(),
     };
     let template = Template::load(&assets_dir()?, Resolution::Full)?;
     let built = build::from_photo(&template, &photo, &keypoints, args.height, &mut |evaluations, cost| {

@@ -76,7 +76,11 @@ fn load(avatar: &str, resolution: Resolution, node: &Node) -> Result<(Body, Opti
             node.info(format!("building the avatar from the photo {photo}"));
             let template = crate::body::Template::load(&assets_dir()?, Resolution::Full)?;
             let photo = crate::photo::Photo::load(std::path::Path::new(photo), None)?;
-            let built = crate::build::from_photo(&template, &photo, &Default::default(), None, &mut |_, _| {})?;
+            for note in &photo.notes {
+                node.info(note.clone());
+            }
+            let keypoints = photo.person.as_ref().map(|p| p.keypoints()).unwrap_or_default();
+            let built = crate::build::from_photo(&template, &photo, &keypoints, None, &mut |_, _| {})?;
             node.info(format!("fitted the photo: silhouette IoU {:.3}", built.fit.iou));
             Ok((built.avatar.body, built.avatar.texture))
         }

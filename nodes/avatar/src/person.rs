@@ -147,6 +147,18 @@ impl Heatmap {
     }
 }
 
+impl Person {
+    /// The landmarks at the rig's joints, as the fit takes OpenPose's (the neck halfway
+    /// between the shoulders), each as confident as it is likely seen.
+    pub fn keypoints(&self) -> crate::fit::Keypoints {
+        let at = |k: usize| (&self.landmarks[k], [self.landmarks[k].x, self.landmarks[k].y]);
+        let joints = [(12, "upperarm_r"), (14, "lowerarm_r"), (16, "hand_r"), (11, "upperarm_l"), (13, "lowerarm_l"), (15, "hand_l"), (24, "thigh_r"), (26, "calf_r"), (28, "foot_r"), (23, "thigh_l"), (25, "calf_l"), (27, "foot_l")];
+        let (l, r) = (&self.landmarks[11], &self.landmarks[12]);
+        let neck = ("neck_01", [(l.x + r.x) / 2.0, (l.y + r.y) / 2.0], l.visibility.min(r.visibility));
+        crate::fit::Keypoints(std::iter::once(neck).chain(joints.iter().map(|&(k, bone)| (bone, at(k).1, at(k).0.visibility))).collect())
+    }
+}
+
 impl Region {
     /// A point given in the region's own [0, 1]² (upright), in photo pixels.
     pub fn to_photo(&self, u: f64, v: f64) -> [f64; 2] {

@@ -1,26 +1,36 @@
-//! One photo of one person: decoding, the person's mask (alpha, a mask file, or segmented from
-//! a plain background), the refusals, and landmarks read off a silhouette.
+//! One photo of one person: decoding, the person found by MediaPipe's models (the one taken
+//! when there are several), the person's mask (a mask file, the alpha channel, or MediaPipe's),
+//! the refusals, and landmarks read off a silhouette.
 
 use std::path::Path;
 
 use anyhow::{bail, Context as _, Result};
 use image::RgbImage;
 
+use crate::person::{Models, Person};
+
 /// Photos smaller than this on their longer side, or with a person fewer pixels tall, are
 /// refused: the fit needs the limbs several pixels wide.
 pub const MIN_PERSON_PIXELS: u32 = 160;
 /// Larger photos are refused rather than fitted slowly.
 pub const MAX_SIDE: u32 = 8192;
+/// A landmark the landmark model rates less likely seen than this is not in the photo.
+const SEEN: f64 = 0.5;
 
 pub struct Photo {
     pub image: RgbImage,
     /// Row-major, true on the person.
     pub mask: Vec<bool>,
+    /// The person MediaPipe's models found, whose landmarks guide the fit (None when a mask
+    /// was given and they found nobody).
+    pub person: Option<Person>,
+    /// What was decided on the way, for the user: which of several people was taken.
+    pub notes: Vec<String>,
 }
 
 impl Photo {
-    /// Decodes `path`; the mask comes from `mask` (white = person), else the alpha channel
-    /// when it has any transparency, else from segmenting the plain background away.
+    /// Decodes `path` and finds its person; the mask comes from `mask` (white = person), else
+    /// the alpha channel when it has any transparency, else MediaPipe's.
     pub fn load(path: &Path, mask: Option<&Path>) -> Result<Self> {
         let decoded = image::ImageReader::open(path)
             .with_context(|| format!("cannot open {}", path.display()))?
@@ -36,48 +46,70 @@ impl Photo {
         }
         let rgba = decoded.to_rgba8();
         let image = decoded.to_rgb8();
-        let mask = match mask {
+        let given: Option<Vec<bool>> = match mask {
             Some(m) => {
                 let m = image::open(m).with_context(|| format!("cannot decode the mask {}", m.display()))?.to_luma8();
                 if m.dimensions() != (w, h) {
                     bail!("the mask is {}×{} but the photo is {w}×{h}", m.width(), m.height());
                 }
-                m.pixels().map(|p| p.0[0] > 127).collect()
+                Some(m.pixels().map(|p| p.0[0] > 127).collect())
             }
-            None if rgba.pixels().any(|p| p.0[3] < 255) => rgba.pixels().map(|p| p.0[3] > 127).collect(),
-            None => segment_background(&image),
+            None if rgba.pixels().any(|p| p.0[3] < 255) => Some(rgba.pixels().map(|p| p.0[3] > 127).collect()),
+            None => None,
         };
-        Ok(Photo { mask: person(&mask, w, h)?, image })
+        let (found, notes) = choose(Models::from_setup()?.people(&image)?, w, h, given.is_some())?;
+        let mask = match given {
+            Some(mask) => mask,
+            None => found.as_ref().expect("choose refuses a photo without a person").mask.iter().map(|&m| m > 0.5).collect(),
+        };
+        Ok(Photo { mask: person(&mask, w, h, found.is_none())?, image, person: found, notes })
     }
 
+    /// A photo whose person is already segmented (no landmarks).
     pub fn from_parts(image: RgbImage, mask: Vec<bool>) -> Result<Self> {
-        let mask = person(&mask, image.width(), image.height())?;
-        Ok(Photo { image, mask })
+        let mask = person(&mask, image.width(), image.height(), true)?;
+        Ok(Photo { image, mask, person: None, notes: vec![] })
     }
 }
 
-/// Foreground: pixels far in colour from the background, taken as the median of the border.
-fn segment_background(image: &RgbImage) -> Vec<bool> {
-    let (w, h) = image.dimensions();
-    let border: Vec<[u8; 3]> = (0..w).flat_map(|x| [(x, 0), (x, h - 1)]).chain((0..h).flat_map(|y| [(0, y), (w - 1, y)])).map(|(x, y)| image.get_pixel(x, y).0).collect();
-    let median = |c: usize| {
-        let mut v: Vec<u8> = border.iter().map(|p| p[c]).collect();
-        v.sort_unstable();
-        v[v.len() / 2] as f64
+/// What keeps `p` from being a whole person in a `w`×`h` photo, if anything.
+fn cut_off(p: &Person, w: u32, h: u32) -> Option<String> {
+    // BlazePose's ankles, knees and nose; the feet must be seen for a body to be fitted whole.
+    let parts = [(27, "left ankle"), (28, "right ankle"), (29, "left heel"), (30, "right heel"), (25, "left knee"), (26, "right knee"), (0, "head")];
+    let inside = |x: f64, y: f64| x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64;
+    let missing: Vec<&str> = parts.iter().filter(|(k, _)| p.landmarks[*k].visibility < SEEN || !inside(p.landmarks[*k].x, p.landmarks[*k].y)).map(|(_, name)| *name).collect();
+    (!missing.is_empty()).then(|| format!("the {} not in the photo", if missing.len() == 1 { format!("{} is", missing[0]) } else { format!("{} are", missing.join(", ")) }))
+}
+
+/// The person to fit among those found, most confident first: the most confident whole one,
+/// with a note when there were others. Refused: nobody (unless a mask was given), or nobody
+/// whole.
+fn choose(mut people: Vec<Person>, w: u32, h: u32, masked: bool) -> Result<(Option<Person>, Vec<String>)> {
+    if people.is_empty() {
+        if masked {
+            return Ok((None, vec!["MediaPipe's models found no person; the fit goes by the mask alone".into()]));
+        }
+        bail!("no person found: MediaPipe's pose detector finds nobody in the photo");
+    }
+    let Some(k) = people.iter().position(|p| cut_off(p, w, h).is_none()) else {
+        let why = cut_off(&people[0], w, h).unwrap_or_default();
+        bail!("the person is cut off ({why}): the whole person, head to feet, must be in the frame");
     };
-    let background = [median(0), median(1), median(2)];
-    let distance = |p: &[u8; 3]| (0..3).map(|c| (p[c] as f64 - background[c]).powi(2)).sum::<f64>().sqrt();
-    // The border's own spread (its median, robust to a body reaching the edge) sets the
-    // threshold, so a noisy or graded backdrop stays background.
-    let mut spread: Vec<f64> = border.iter().map(distance).collect();
-    spread.sort_by(f64::total_cmp);
-    let threshold = (6.0 * spread[spread.len() / 2]).max(30.0);
-    image.pixels().map(|p| distance(&p.0) > threshold).collect()
+    let mut notes = Vec::new();
+    if people.len() > 1 {
+        let hips = |p: &Person| [(p.landmarks[23].x + p.landmarks[24].x) / 2.0, (p.landmarks[23].y + p.landmarks[24].y) / 2.0];
+        let others: Vec<String> = people.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, p)| format!("hips at ({:.0}, {:.0}){}", hips(p)[0], hips(p)[1], cut_off(p, w, h).map(|c| format!(", {c}")).unwrap_or_default())).collect();
+        let [x, y] = hips(&people[k]);
+        notes.push(format!("{} people found: took the one with the hips at ({x:.0}, {y:.0}) px, detector score {:.2}; left out: {}", people.len(), people[k].score, others.join("; ")));
+    }
+    Ok((Some(people.swap_remove(k)), notes))
 }
 
 /// The one person in a foreground mask: the largest 4-connected region, its holes filled;
-/// refusals when there is none, several, or it touches the photo's edge.
-fn person(mask: &[bool], w: u32, h: u32) -> Result<Vec<bool>> {
+/// refusals when there is none, several, or (`edges`) it touches the photo's edge. Where
+/// MediaPipe's landmarks already put the head, knees, ankles and heels in the photo, a shoe
+/// touching its edge is no cut.
+fn person(mask: &[bool], w: u32, h: u32, edges: bool) -> Result<Vec<bool>> {
     let (labels, sizes) = components(mask, w, h);
     let mut order: Vec<usize> = (0..sizes.len()).collect();
     order.sort_by_key(|&c| std::cmp::Reverse(sizes[c]));
@@ -101,7 +133,7 @@ fn person(mask: &[bool], w: u32, h: u32) -> Result<Vec<bool>> {
             }
         }
     }
-    let cut: Vec<&str> = [(top, "top"), (bottom, "bottom"), (left, "left"), (right, "right")].iter().filter(|e| e.0).map(|e| e.1).collect();
+    let cut: Vec<&str> = [(top, "top"), (bottom, "bottom"), (left, "left"), (right, "right")].iter().filter(|e| e.0 && edges).map(|e| e.1).collect();
     if !cut.is_empty() {
         bail!("the body is cut off at the {} edge of the photo: the whole person must be in the frame", cut.join(" and "));
     }

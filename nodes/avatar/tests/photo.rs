@@ -101,35 +101,60 @@ fn refusal(image: &RgbImage) -> String {
     error
 }
 
-/// A plain backdrop with dark rectangles ("figures") drawn on it.
-fn backdrop(w: u32, h: u32, figures: &[(u32, u32, u32, u32)]) -> RgbImage {
-    let mut image = RgbImage::from_pixel(w, h, Rgb(synthetic::BACKDROP));
-    for &(x0, y0, x1, y1) in figures {
-        for y in y0..y1 {
-            for x in x0..x1 {
-                image.put_pixel(x, y, Rgb([40, 50, 60]));
-            }
-        }
-    }
-    image
+/// One of the real photos of people (OpenCV's samples, set-up's A2V_TEST_PHOTOS).
+fn sample(name: &str) -> RgbImage {
+    let dir = std::env::var_os("A2V_TEST_PHOTOS").expect("A2V_TEST_PHOTOS: source the env file scripts/setup.sh prints");
+    image::open(std::path::Path::new(&dir).join(name)).unwrap().to_rgb8()
 }
 
 #[test]
 fn photos_it_cannot_use_are_refused_with_the_reason() {
-    assert!(refusal(&backdrop(400, 600, &[])).contains("no person found"));
-    assert!(refusal(&backdrop(400, 600, &[(40, 50, 140, 550), (250, 60, 350, 540)])).contains("several people"));
-    assert!(refusal(&backdrop(400, 600, &[(150, 100, 250, 600)])).contains("cut off at the bottom"));
-    assert!(refusal(&backdrop(100, 120, &[(40, 20, 60, 100)])).contains("too small"));
-    assert!(refusal(&backdrop(300, 300, &[(140, 100, 160, 200)])).contains("only 100 pixels tall"));
+    let blank = RgbImage::from_pixel(400, 600, Rgb(synthetic::BACKDROP));
+    assert!(refusal(&blank).contains("no person found"), "{}", refusal(&blank));
+    assert!(refusal(&sample("fruits.jpg")).contains("no person found"));
+    let mut noise = RgbImage::new(480, 640);
+    let mut state = 9u64;
+    for p in noise.pixels_mut() {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        p.0 = [(state >> 56) as u8, (state >> 48) as u8, (state >> 40) as u8];
+    }
+    assert!(refusal(&noise).contains("no person found"));
+    // The man in the room, cut off at the knees (they are at about y = 370).
+    let whole = sample("basketball1.png");
+    let cut = image::imageops::crop_imm(&whole, 0, 0, 640, 330).to_image();
+    let why = refusal(&cut);
+    assert!(why.contains("cut off") && why.contains("ankle"), "{why}");
+    assert!(refusal(&RgbImage::from_pixel(100, 120, Rgb([9, 9, 9]))).contains("too small"));
+    let small = image::imageops::resize(&whole, 240, 180, image::imageops::FilterType::Triangle);
+    let why = refusal(&small);
+    assert!(why.contains("pixels tall"), "{why}");
     let dir = std::env::temp_dir().join(format!("a2v-photo-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("photo.png"), b"not an image at all").unwrap();
     let error = format!("{:#}", Photo::load(&dir.join("photo.png"), None).err().unwrap());
     assert!(error.contains("cannot decode"), "{error}");
     let _ = std::fs::remove_dir_all(&dir);
-    // A well-formed photo passes, with its person found.
+    // Well-formed photos pass, with their person found: a rendered body, the whole man.
     let (_, image, _) = rendered(&Template::load(&assets_dir().unwrap(), Resolution::Reduced3).unwrap());
     assert_eq!(refusal(&image), "");
+    assert_eq!(refusal(&whole), "");
+}
+
+#[test]
+fn of_two_people_the_whole_one_is_taken_and_said() {
+    let dir = std::env::temp_dir().join(format!("a2v-photo-two-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    sample("basketball2.png").save(dir.join("photo.png")).unwrap();
+    let photo = Photo::load(&dir.join("photo.png"), None).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(photo.notes.len(), 1, "{:?}", photo.notes);
+    assert!(photo.notes[0].starts_with("2 people found: took the one with the hips at"), "{}", photo.notes[0]);
+    let person = photo.person.as_ref().unwrap();
+    assert!(person.landmarks[23].x < 200.0, "the man on the left is taken");
+    // The mask is his alone, and his keypoints reach the fit.
+    let (left, _, right, _) = a2v_avatar::photo::bounds(&photo.mask, photo.image.width()).unwrap();
+    assert!(left < 60 && right < 220, "the mask spans x {left}..{right}");
+    assert_eq!(person.keypoints().0.len(), 13);
 }
 
 #[test]
