@@ -147,11 +147,13 @@ fn build(args: BuildArgs) -> Result<()> {
     std::fs::write(&args.out, gltf::write(&built.avatar)?).with_context(|| format!("cannot write {}", args.out.display()))?;
     let preview = args.out.with_extension("png");
     build::preview(&built.avatar, 480).save(&preview)?;
+    let on_photo = args.out.with_extension("photo.png");
+    a2v_avatar::preview::on_photo(&photo, &built.fit, &built.fit.body.triangles).save(&on_photo)?;
     let f = &built.fit;
     println!("silhouette IoU {:.3} ({:.3} before the displacement field), {} evaluations", f.iou, f.iou_shape, f.evaluations);
     println!("texture: {} texels seen, {} in the edge band, {} recovered ({} iterations)", built.texture.seen, built.texture.band, built.texture.recovered, built.texture.iterations);
     println!("shape: {}", f.shape.0.iter().filter(|e| *e.1 != 0.0).map(|(k, v)| format!("{k}={v:.2}")).collect::<Vec<_>>().join(", "));
-    println!("{} and {} in {:.1} s", args.out.display(), preview.display(), clock.elapsed().as_secs_f64());
+    println!("{}, {} and {} in {:.1} s", args.out.display(), preview.display(), on_photo.display(), clock.elapsed().as_secs_f64());
     Ok(())
 }
 

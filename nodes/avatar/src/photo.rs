@@ -115,7 +115,7 @@ fn person(mask: &[bool], w: u32, h: u32, edges: bool) -> Result<Vec<bool>> {
     order.sort_by_key(|&c| std::cmp::Reverse(sizes[c]));
     let total = (w * h) as usize;
     let Some(&largest) = order.first().filter(|&&c| sizes[c] * 200 >= total) else {
-        bail!("no person found: nothing stands out from the background (give a mask with --mask, or a photo on a plain backdrop)");
+        bail!("no person found: the mask is empty, or holds only specks");
     };
     let others = order[1..].iter().filter(|&&c| sizes[c] * 4 >= sizes[largest]).count();
     if others > 0 {
