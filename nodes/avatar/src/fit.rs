@@ -63,16 +63,55 @@ impl ShapeSpace {
 }
 
 /// The pose the fit turns: each arm and leg swung in the body's frontal plane (outwards
-/// positive), and each forearm bent in it, radians.
+/// positive), and each forearm bent in it, radians; about the limbs' pose in the photo where
+/// MediaPipe's landmarks give it ([`LimbPose`]), else about the rest pose.
 pub const POSE_ANGLES: [&str; 6] = ["arm_l", "arm_r", "leg_l", "leg_r", "elbow_l", "elbow_r"];
 const POSE_BONES: [(&str, f64); 6] = [("upperarm_l", 1.0), ("upperarm_r", -1.0), ("thigh_l", 1.0), ("thigh_r", -1.0), ("lowerarm_l", 1.0), ("lowerarm_r", -1.0)];
 
-pub fn frontal_pose(body: &Body, angles: &[f64]) -> Pose {
+/// The limbs' bones and the BlazePose landmarks at their ends.
+const LIMBS: [(&str, usize, usize); 8] = [("upperarm_l", 11, 13), ("lowerarm_l", 13, 15), ("upperarm_r", 12, 14), ("lowerarm_r", 14, 16), ("thigh_l", 23, 25), ("calf_l", 25, 27), ("thigh_r", 24, 26), ("calf_r", 26, 28)];
+
+/// Each limb bone's turn from its parent's, as the person's 3D landmarks have the limbs: the
+/// least rotation that points the bone where the landmarks at its ends do.
+#[derive(Clone, Debug, Default)]
+pub struct LimbPose(Vec<(usize, Rotation3<f64>)>);
+
+impl LimbPose {
+    pub fn new(body: &Body, person: &crate::person::Person) -> Self {
+        // MediaPipe's x right, y down, z away → the body's frame (x towards the camera, y to
+        // the photo's right, the person's left, z up).
+        let at = |k: usize| {
+            let [x, y, z] = person.world[k];
+            Vector3::new(-z, x, -y)
+        };
+        let mut global = vec![Rotation3::identity(); body.bones.len()];
+        let mut local = Vec::new();
+        for (b, bone) in body.bones.iter().enumerate() {
+            let parent = bone.parent.map_or_else(Rotation3::identity, |p| global[p]);
+            global[b] = parent;
+            if let Some(&(_, from, to)) = LIMBS.iter().find(|l| l.0 == bone.name) {
+                let rest = bone.tail - bone.head;
+                let want = at(to) - at(from);
+                if let Some(turn) = Rotation3::rotation_between(&rest, &want) {
+                    global[b] = turn;
+                    local.push((b, parent.inverse() * turn));
+                }
+            }
+        }
+        LimbPose(local)
+    }
+
+    fn local(&self, bone: usize) -> Rotation3<f64> {
+        self.0.iter().find(|(b, _)| *b == bone).map_or_else(Rotation3::identity, |(_, r)| *r)
+    }
+}
+
+pub fn frontal_pose(body: &Body, base: &LimbPose, angles: &[f64]) -> Pose {
     let mut pose = Pose::rest(body);
     for b in 0..body.bones.len() {
         let parent = body.bones[b].parent.map(|p| pose.rotations[p]).unwrap_or_else(Rotation3::identity);
-        let local = POSE_BONES.iter().zip(angles).find(|((name, _), _)| *name == body.bones[b].name).map(|((_, sign), &a)| Rotation3::from_axis_angle(&Vector3::x_axis(), sign * a));
-        pose.rotations[b] = parent * local.unwrap_or_else(Rotation3::identity);
+        let swing = POSE_BONES.iter().zip(angles).find(|((name, _), _)| *name == body.bones[b].name).map(|((_, sign), &a)| Rotation3::from_axis_angle(&Vector3::x_axis(), sign * a));
+        pose.rotations[b] = parent * swing.unwrap_or_else(Rotation3::identity) * base.local(b);
     }
     pose
 }
@@ -143,13 +182,14 @@ struct Target {
     outside: Vec<f64>,
     landmarks: Landmarks,
     keypoints: Keypoints,
+    limbs: LimbPose,
     /// working = (photo − origin) · zoom
     origin: [f64; 2],
     zoom: f64,
 }
 
 impl Target {
-    fn new(photo: &Photo, keypoints: &Keypoints) -> Result<Self> {
+    fn new(photo: &Photo, keypoints: &Keypoints, body: &Body) -> Result<Self> {
         let (pw, ph) = photo.image.dimensions();
         let (l, t, r, b) = photo::bounds(&photo.mask, pw).context("empty mask")?;
         let zoom = WORKING_HEIGHT / (b - t + 1) as f64;
@@ -177,7 +217,8 @@ impl Target {
         }
         let landmarks = Landmarks::of(&mask, w, h).context("could not read landmarks off the person's silhouette: is it a person standing, facing the camera?")?;
         let keypoints = Keypoints(keypoints.0.iter().map(|&(b, p, c)| (b, [(p[0] - origin[0]) * zoom, (p[1] - origin[1]) * zoom], c)).collect());
-        Ok(Target { w, h, outside: distance_to(&mask, w, h), mask, landmarks, keypoints, origin, zoom })
+        let limbs = photo.person.as_ref().map(|p| LimbPose::new(body, p)).unwrap_or_default();
+        Ok(Target { w, h, outside: distance_to(&mask, w, h), mask, landmarks, keypoints, limbs, origin, zoom })
     }
 }
 
@@ -271,7 +312,7 @@ impl Problem<'_> {
     /// Poses the body for `p` into `self.posed`, returning the pose and its bone transforms.
     fn pose(&mut self, p: &[f64]) -> (Pose, Vec<Isometry3<f64>>) {
         self.space.apply(&p[..BETAS], &mut self.scratch);
-        let pose = frontal_pose(&self.scratch, &p[BETAS..BETAS + 6]);
+        let pose = frontal_pose(&self.scratch, &self.target.limbs, &p[BETAS..BETAS + 6]);
         let transforms = skin::bone_transforms(&self.scratch, &pose);
         skin::blend(&self.scratch, &transforms, &mut self.posed);
         (pose, transforms)
@@ -369,7 +410,7 @@ fn pattern_search(f: &mut dyn FnMut(&[f64]) -> f64, x: &mut [f64], steps: &mut [
 /// the person's `height` (metres) the camera's scale follows from it and β takes the rest;
 /// without, the scale is fitted too. `progress` hears (evaluations so far, cost).
 pub fn fit(space: &ShapeSpace, photo: &Photo, keypoints: &Keypoints, height: Option<f64>, progress: &mut dyn FnMut(usize, f64)) -> Result<Fit> {
-    let target = Target::new(photo, keypoints)?;
+    let target = Target::new(photo, keypoints, &space.neutral)?;
     let body = &space.neutral;
     if let Some(h) = height {
         anyhow::ensure!((0.5..=2.5).contains(&h), "a height of {h} m is not a person's");

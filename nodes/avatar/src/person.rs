@@ -54,6 +54,9 @@ pub struct Person {
     pub presence: f64,
     pub region: Region,
     pub landmarks: Vec<Landmark>,
+    /// The same 33 points in metres about the hips' centre, as the landmark model guesses the
+    /// body in 3D: x to the photo's right, y down, z away from the camera.
+    pub world: Vec<[f64; 3]>,
     /// Row-major, photo-sized: how likely each pixel is this person.
     pub mask: Vec<f32>,
 }
@@ -106,9 +109,12 @@ impl Models {
                 Landmark { x, y, z: l[2] as f64 / LANDMARK_SIZE as f64 * region.size, visibility: sigmoid(l[3]), presence: sigmoid(l[4]) }
             })
             .collect();
+        // The world landmarks come upright, as the region is: turned back as the photo has them.
+        let (sin, cos) = region.rotation.sin_cos();
+        let world = Vec::<f32>::try_from(out[4].flatten(0, -1))?.chunks_exact(3).take(33).map(|p| [cos * p[0] as f64 - sin * p[1] as f64, sin * p[0] as f64 + cos * p[1] as f64, p[2] as f64]).collect();
         let (h, w) = (image.size()[2], image.size()[3]);
         let mask = uncrop(&out[2].permute([0, 3, 1, 2]).sigmoid(), &region, w, h);
-        Ok(Person { score: detection.score, presence: out[1].double_value(&[0, 0]), region, landmarks, mask: Vec::<f32>::try_from(mask.flatten(0, -1))? })
+        Ok(Person { score: detection.score, presence: out[1].double_value(&[0, 0]), region, landmarks, world, mask: Vec::<f32>::try_from(mask.flatten(0, -1))? })
     }
 }
 

@@ -72,7 +72,7 @@ pub fn camera_for(height: f64, width: u32, photo_height: u32) -> Camera {
 /// `width`×`height` photo: the photo, the posed vertices, and the body's posed height.
 pub fn photo(body: &Body, angles: &[f64], width: u32, height: u32) -> (RgbImage, Vec<Vector3<f64>>, f64) {
     let mut posed = Vec::new();
-    skin::blend(body, &skin::bone_transforms(body, &crate::fit::frontal_pose(body, angles)), &mut posed);
+    skin::blend(body, &skin::bone_transforms(body, &crate::fit::frontal_pose(body, &Default::default(), angles)), &mut posed);
     let tall = posed.iter().map(|p| p.z).fold(f64::MIN, f64::max);
     let image = render(body, &posed, &outfit(body), &camera_for(tall, width, height), width, height);
     (image, posed, tall)
