@@ -70,5 +70,15 @@ pub fn bench(dir: &Path, runs: usize, python: &str) -> Result<String> {
         out += &format!("| {name} | {shape:?} | {load:.0} | {median:.1} / {best:.1} | {peer_load:.0} | {peer_median:.1} / {peer_best:.1} |\n");
     }
     out += &format!("| all three | | | {:.1} | | {:.1} |\n", total[0], total[1]);
+    if let Some(photos) = std::env::var_os("A2V_TEST_PHOTOS") {
+        // What a photo costs the avatar: the models plus decoding their outputs, the
+        // landmark region's crop, the heatmap refinement and the mask laid back on the photo.
+        let photo = image::open(Path::new(&photos).join("basketball2.png"))?.to_rgb8();
+        let models = a2v_avatar::person::Models::load(dir)?;
+        let (median, best) = timed(runs, || {
+            std::hint::black_box(models.people(&photo).expect("the person models run"));
+        });
+        out += &format!("\nThe whole person step on basketball2.png ({}×{}, two people: the detector, then landmarks and a mask for each): {median:.0} ms median, {best:.0} ms best.\n", photo.width(), photo.height());
+    }
     Ok(out)
 }
