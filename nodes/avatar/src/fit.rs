@@ -68,10 +68,23 @@ impl ShapeSpace {
 pub const POSE_ANGLES: [&str; 6] = ["arm_l", "arm_r", "leg_l", "leg_r", "elbow_l", "elbow_r"];
 const POSE_BONES: [(&str, f64); 6] = [("upperarm_l", 1.0), ("upperarm_r", -1.0), ("thigh_l", 1.0), ("thigh_r", -1.0), ("lowerarm_l", 1.0), ("lowerarm_r", -1.0)];
 
-/// The limbs' bones and the BlazePose landmarks at their ends.
-const LIMBS: [(&str, usize, usize); 8] = [("upperarm_l", 11, 13), ("lowerarm_l", 13, 15), ("upperarm_r", 12, 14), ("lowerarm_r", 14, 16), ("thigh_l", 23, 25), ("calf_l", 25, 27), ("thigh_r", 24, 26), ("calf_r", 26, 28)];
+/// The bones posed from the photo and the BlazePose landmarks at their ends (each end the
+/// midpoint of two): the spine's first bone leans the upper body from the hips' centre to the
+/// shoulders', the neck the head from there to the ears', then the limbs.
+const LIMBS: [(&str, [usize; 2], [usize; 2]); 10] = [
+    ("spine_01", [23, 24], [11, 12]),
+    ("neck_01", [11, 12], [7, 8]),
+    ("upperarm_l", [11, 11], [13, 13]),
+    ("lowerarm_l", [13, 13], [15, 15]),
+    ("upperarm_r", [12, 12], [14, 14]),
+    ("lowerarm_r", [14, 14], [16, 16]),
+    ("thigh_l", [23, 23], [25, 25]),
+    ("calf_l", [25, 25], [27, 27]),
+    ("thigh_r", [24, 24], [26, 26]),
+    ("calf_r", [26, 26], [28, 28]),
+];
 
-/// Each limb bone's turn from its parent's, as the person's 3D landmarks have the limbs: the
+/// Each posed bone's turn from its parent's, as the person's 3D landmarks have the body: the
 /// least rotation that points the bone where the landmarks at its ends do.
 #[derive(Clone, Debug, Default)]
 pub struct LimbPose(Vec<(usize, Rotation3<f64>)>);
@@ -80,9 +93,9 @@ impl LimbPose {
     pub fn new(body: &Body, person: &crate::person::Person) -> Self {
         // MediaPipe's x right, y down, z away → the body's frame (x towards the camera, y to
         // the photo's right, the person's left, z up).
-        let at = |k: usize| {
-            let [x, y, z] = person.world[k];
-            Vector3::new(-z, x, -y)
+        let at = |[a, b]: [usize; 2]| {
+            let (p, q) = (person.world[a], person.world[b]);
+            Vector3::new(-(p[2] + q[2]), p[0] + q[0], -(p[1] + q[1])) / 2.0
         };
         let mut global = vec![Rotation3::identity(); body.bones.len()];
         let mut local = Vec::new();

@@ -192,18 +192,25 @@ fn the_bundled_avatar_passes_the_khronos_gltf_validator_and_reads_back() {
     assert!((1.5..2.0).contains(&tall), "{tall} m tall");
 }
 
-#[test]
-fn the_fit_takes_the_limbs_pose_from_the_photo() {
-    // The man holding a ball up, forearms raised across his chest: the fitted body's wrists
-    // and ankles land on MediaPipe's, and its silhouette on his.
-    let dir = std::env::temp_dir().join(format!("a2v-photo-pose-{}", std::process::id()));
+/// `name`, one of the sample photos, fitted as `a2v avatar build` fits it.
+fn fitted(name: &str) -> (Photo, fit::Fit) {
+    let dir = std::env::temp_dir().join(format!("a2v-photo-pose-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    sample("basketball2.png").save(dir.join("photo.png")).unwrap();
+    sample(name).save(dir.join("photo.png")).unwrap();
     let photo = Photo::load(&dir.join("photo.png"), None).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    let person = photo.person.as_ref().unwrap();
     let space = fit::ShapeSpace::new(&Template::load(&assets_dir().unwrap(), Resolution::Full).unwrap()).unwrap();
-    let f = fit::fit(&space, &photo, &person.keypoints(), None, &mut |_, _| {}).unwrap();
+    let keypoints = photo.person.as_ref().unwrap().keypoints();
+    let f = fit::fit(&space, &photo, &keypoints, None, &mut |_, _| {}).unwrap();
+    (photo, f)
+}
+
+#[test]
+fn the_fit_takes_the_pose_from_the_photo() {
+    // The man holding a ball up, forearms raised across his chest: the fitted body's wrists
+    // and ankles land on MediaPipe's, and its silhouette on his.
+    let (photo, f) = fitted("basketball2.png");
+    let person = photo.person.as_ref().unwrap();
     let tall = person.landmarks[28].y - person.landmarks[0].y;
     let transforms = skin::bone_transforms(&f.body, &f.pose);
     for (bone, landmark) in [("hand_l", 15), ("hand_r", 16), ("foot_l", 27), ("foot_r", 28)] {
@@ -213,6 +220,9 @@ fn the_fit_takes_the_limbs_pose_from_the_photo() {
         eprintln!("{bone}: {gap:.1} px from MediaPipe's landmark ({tall:.0} px tall)");
         assert!(gap < 0.06 * tall, "{bone}: {gap:.1} px from the photo's");
     }
-    eprintln!("silhouette IoU {:.3}", f.iou);
-    assert!(f.iou > 0.8, "silhouette IoU {:.3}", f.iou);
+    assert!(f.iou > 0.8, "basketball2.png: silhouette IoU {:.3}", f.iou);
+    // A player leaning into a kick: the lean and both arms are fitted (0.62 with the torso
+    // upright).
+    let (_, f) = fitted("messi5.jpg");
+    assert!(f.iou > 0.7, "messi5.jpg: silhouette IoU {:.3}", f.iou);
 }
