@@ -63,15 +63,15 @@ impl ShapeSpace {
 }
 
 /// The pose the fit turns: each arm and leg swung in the body's frontal plane (outwards
-/// positive), and each forearm bent in it, radians; about the limbs' pose in the photo where
-/// MediaPipe's landmarks give it ([`LimbPose`]), else about the rest pose.
+/// positive), and each forearm bent in it, radians; about the pose in the photo where
+/// MediaPipe's landmarks give it ([`PhotoPose`]), else about the rest pose.
 pub const POSE_ANGLES: [&str; 6] = ["arm_l", "arm_r", "leg_l", "leg_r", "elbow_l", "elbow_r"];
 const POSE_BONES: [(&str, f64); 6] = [("upperarm_l", 1.0), ("upperarm_r", -1.0), ("thigh_l", 1.0), ("thigh_r", -1.0), ("lowerarm_l", 1.0), ("lowerarm_r", -1.0)];
 
 /// The bones posed from the photo and the BlazePose landmarks at their ends (each end the
 /// midpoint of two): the spine's first bone leans the upper body from the hips' centre to the
 /// shoulders', the neck the head from there to the ears', then the limbs.
-const LIMBS: [(&str, [usize; 2], [usize; 2]); 10] = [
+const FROM_LANDMARKS: [(&str, [usize; 2], [usize; 2]); 10] = [
     ("spine_01", [23, 24], [11, 12]),
     ("neck_01", [11, 12], [7, 8]),
     ("upperarm_l", [11, 11], [13, 13]),
@@ -87,9 +87,9 @@ const LIMBS: [(&str, [usize; 2], [usize; 2]); 10] = [
 /// Each posed bone's turn from its parent's, as the person's 3D landmarks have the body: the
 /// least rotation that points the bone where the landmarks at its ends do.
 #[derive(Clone, Debug, Default)]
-pub struct LimbPose(Vec<(usize, Rotation3<f64>)>);
+pub struct PhotoPose(Vec<(usize, Rotation3<f64>)>);
 
-impl LimbPose {
+impl PhotoPose {
     pub fn new(body: &Body, person: &crate::person::Person) -> Self {
         // MediaPipe's x right, y down, z away → the body's frame (x towards the camera, y to
         // the photo's right, the person's left, z up).
@@ -102,7 +102,7 @@ impl LimbPose {
         for (b, bone) in body.bones.iter().enumerate() {
             let parent = bone.parent.map_or_else(Rotation3::identity, |p| global[p]);
             global[b] = parent;
-            if let Some(&(_, from, to)) = LIMBS.iter().find(|l| l.0 == bone.name) {
+            if let Some(&(_, from, to)) = FROM_LANDMARKS.iter().find(|l| l.0 == bone.name) {
                 let rest = bone.tail - bone.head;
                 let want = at(to) - at(from);
                 if let Some(turn) = Rotation3::rotation_between(&rest, &want) {
@@ -111,7 +111,7 @@ impl LimbPose {
                 }
             }
         }
-        LimbPose(local)
+        PhotoPose(local)
     }
 
     fn local(&self, bone: usize) -> Rotation3<f64> {
@@ -119,7 +119,7 @@ impl LimbPose {
     }
 }
 
-pub fn frontal_pose(body: &Body, base: &LimbPose, angles: &[f64]) -> Pose {
+pub fn frontal_pose(body: &Body, base: &PhotoPose, angles: &[f64]) -> Pose {
     let mut pose = Pose::rest(body);
     for b in 0..body.bones.len() {
         let parent = body.bones[b].parent.map(|p| pose.rotations[p]).unwrap_or_else(Rotation3::identity);
@@ -195,7 +195,7 @@ struct Target {
     outside: Vec<f64>,
     landmarks: Landmarks,
     keypoints: Keypoints,
-    limbs: LimbPose,
+    photo_pose: PhotoPose,
     /// working = (photo − origin) · zoom
     origin: [f64; 2],
     zoom: f64,
@@ -230,8 +230,8 @@ impl Target {
         }
         let landmarks = Landmarks::of(&mask, w, h).context("could not read landmarks off the person's silhouette: is it a person standing, facing the camera?")?;
         let keypoints = Keypoints(keypoints.0.iter().map(|&(b, p, c)| (b, [(p[0] - origin[0]) * zoom, (p[1] - origin[1]) * zoom], c)).collect());
-        let limbs = photo.person.as_ref().map(|p| LimbPose::new(body, p)).unwrap_or_default();
-        Ok(Target { w, h, outside: distance_to(&mask, w, h), mask, landmarks, keypoints, limbs, origin, zoom })
+        let photo_pose = photo.person.as_ref().map(|p| PhotoPose::new(body, p)).unwrap_or_default();
+        Ok(Target { w, h, outside: distance_to(&mask, w, h), mask, landmarks, keypoints, photo_pose, origin, zoom })
     }
 }
 
@@ -325,7 +325,7 @@ impl Problem<'_> {
     /// Poses the body for `p` into `self.posed`, returning the pose and its bone transforms.
     fn pose(&mut self, p: &[f64]) -> (Pose, Vec<Isometry3<f64>>) {
         self.space.apply(&p[..BETAS], &mut self.scratch);
-        let pose = frontal_pose(&self.scratch, &self.target.limbs, &p[BETAS..BETAS + 6]);
+        let pose = frontal_pose(&self.scratch, &self.target.photo_pose, &p[BETAS..BETAS + 6]);
         let transforms = skin::bone_transforms(&self.scratch, &pose);
         skin::blend(&self.scratch, &transforms, &mut self.posed);
         (pose, transforms)

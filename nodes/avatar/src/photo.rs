@@ -74,7 +74,8 @@ impl Photo {
 
 /// What keeps `p` from being a whole person in a `w`×`h` photo, if anything.
 fn cut_off(p: &Person, w: u32, h: u32) -> Option<String> {
-    // BlazePose's ankles, knees and nose; the feet must be seen for a body to be fitted whole.
+    // BlazePose's ankles, heels, knees and nose: the feet must be seen for a body to be fitted
+    // whole.
     let parts = [(27, "left ankle"), (28, "right ankle"), (29, "left heel"), (30, "right heel"), (25, "left knee"), (26, "right knee"), (0, "head")];
     let inside = |x: f64, y: f64| x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64;
     let missing: Vec<&str> = parts.iter().filter(|(k, _)| p.landmarks[*k].visibility < SEEN || !inside(p.landmarks[*k].x, p.landmarks[*k].y)).map(|(_, name)| *name).collect();
