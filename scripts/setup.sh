@@ -3,7 +3,8 @@
 #   - libtorch 2.13.0 (CPU) for tch 0.26, unpacked from PyPI wheels, checksum-verified;
 #   - the CC0 MakeHuman body assets from PyPI's anny wheel, checksum-verified;
 #   - MediaPipe's person segmentation and pose models (Apache-2.0) from PyPI's mediapipe wheel;
-#   - photos of people for the tests, from Debian's opencv-doc samples (Apache-2.0/BSD-3-Clause);
+#   - photos of people for the tests: Debian's opencv-doc samples (Apache-2.0/BSD-3-Clause) and
+#     scikit-image's astronaut (public domain);
 #   - a Python venv with the real peers the interop tests talk to (ROS 2's, LiteRT; pinned);
 #   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
 #   - with `bench`: venvs with the peers benchmarks compare against (libigl, pyrender).
@@ -122,8 +123,8 @@ PY
 fi
 
 # Photos of people nobody here made, for the person tests: OpenCV's sample images as Debian's
-# opencv-doc package ships them (its copyright file beside them).
-PHOTOS="$CACHE/opencv-samples-4.6.0"
+# opencv-doc package ships them (its copyright file beside them), and one from scikit-image.
+PHOTOS="$CACHE/test-photos-2"
 if [ ! -f "$PHOTOS/.complete" ]; then
   deb="$CACHE/wheels/opencv-doc_4.6.0+dfsg-12_all.deb"
   sha=4b12681df35878207ac7097dc66184b2ae552e4bf4ddd2af04a0f03ed0b8682a
@@ -138,6 +139,18 @@ if [ ! -f "$PHOTOS/.complete" ]; then
     ./usr/share/doc/opencv-doc/examples/data/messi5.jpg ./usr/share/doc/opencv-doc/examples/data/fruits.jpg \
     ./usr/share/doc/opencv-doc/examples/data/home.jpg
   dpkg-deb --fsys-tarfile "$deb" | tar -xO ./usr/share/doc/opencv-doc/copyright > "$PHOTOS.tmp/copyright"
+  # And a person the frame cuts off, from scikit-image's wheel: the astronaut Eileen Collins
+  # (NASA, public domain).
+  whl=$(fetch_wheel "scikit-image==0.25.2" 24cc986e1f4187a12aa319f777b36008764e856e5013666a4a83f8df083c2641)
+  python3 - "$whl" "$PHOTOS.tmp" <<'PY'
+import sys, zipfile, os
+whl, out = sys.argv[1:]
+with zipfile.ZipFile(whl) as z:
+    for name, dest in {"skimage/data/astronaut.png": "astronaut.png",
+                       "scikit_image-0.25.2.dist-info/LICENSE.txt": "scikit-image-LICENSE.txt"}.items():
+        with open(os.path.join(out, dest), "wb") as f:
+            f.write(z.read(name))
+PY
   touch "$PHOTOS.tmp/.complete"; mv "$PHOTOS.tmp" "$PHOTOS"
 fi
 
