@@ -45,8 +45,6 @@ launch:
     - {name: pace, value: $(var pace)}
     # The next frame is deformed while this one renders.
     - {name: pace_window, value: 2}
-    # The avatar and the recorder.
-    - {name: joint_subscribers, value: 2}
 
 - node:
     pkg: a2v
@@ -57,8 +55,6 @@ launch:
     param:
     - {name: avatar, value: $(var avatar)}
     - {name: marker_rate, value: $(var marker_rate)}
-    # The renderer and the recorder, so that the bag holds every mesh.
-    - {name: mesh_subscribers, value: 2}
 
 - node:
     pkg: a2v
@@ -74,8 +70,6 @@ launch:
     # Paced, it is never sent more than it can draw: draw each mesh.
     - {name: every_mesh, value: $(var every_mesh)}
     - {name: max_lag, value: $(var max_lag)}
-    # The recorder, so that the bag holds every frame's images.
-    - {name: image_subscribers, value: 1}
     - {name: output, value: $(var out)/videos}
 
 - node:

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use a2v_graph::{launch, Shutdown};
+use a2v_graph::{launch, launcher, Shutdown};
 use anyhow::{Context as _, Result};
 
 #[derive(clap::Args)]
@@ -34,11 +34,11 @@ pub async fn run(
         vars.insert(k.to_owned(), v.to_owned());
     }
     let nodes = launch::load(&file, &vars)?;
-    launch::check_params(&kinds, &nodes).with_context(|| format!("in {}", file.display()))?;
+    launcher::check_params(&kinds, &nodes).with_context(|| format!("in {}", file.display()))?;
     if processes {
         let exe = std::env::current_exe()?;
-        launch::run_as_processes(&exe, &kinds, nodes, shutdown).await
+        launcher::run_as_processes(&exe, &kinds, nodes, shutdown).await
     } else {
-        launch::run_in_process(&a2v_graph::Discovery::from_env()?, &kinds, nodes, shutdown).await
+        launcher::run_in_process(&a2v_graph::Discovery::from_env()?, &kinds, nodes, shutdown).await
     }
 }

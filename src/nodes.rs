@@ -7,12 +7,16 @@ pub fn run() -> Result<()> {
     for k in &kinds {
         println!("{} — {}", k.exec, k.description);
         for p in (k.params)() {
+            let constraints = match p.constraints() {
+                c if c.is_empty() => c,
+                c => format!(" ({c})"),
+            };
             println!(
-                "    {:<18} {:<14} default {:<10} {}",
+                "    {:<18} {:<14} default {:<10} {}{constraints}",
                 p.name,
                 a2v_graph::params::type_name(&p.default),
                 show(&p.default),
-                p.description
+                p.description()
             );
         }
         if k.exec == "motion_generator" {

@@ -2,7 +2,7 @@
 //! binary runs, which `a2v launch` and `a2v nodes` take from here too.
 
 use a2v_bag::node as recorder;
-use a2v_graph::{launch, Node, NodeArgs, NodeKind, Shutdown};
+use a2v_graph::{launcher, NodeArgs, NodeKind, Shutdown};
 use anyhow::Result;
 
 #[derive(clap::Args)]
@@ -16,47 +16,47 @@ pub struct Args {
 
 pub async fn run(Args { node, args }: Args, shutdown: Shutdown) -> Result<()> {
     let kinds = kinds();
-    let kind = launch::find_kind(&kinds, &node)?;
+    let kind = launcher::find_kind(&kinds, &node)?;
     let (node_args, rest) = NodeArgs::parse(&args)?;
     if !rest.is_empty() {
         anyhow::bail!("unexpected arguments {rest:?}; node settings go after --ros-args");
     }
     let context = a2v_graph::context_from_env()?;
-    let node = Node::new(&context, kind.exec, &(kind.params)(), &node_args, shutdown)?;
-    (kind.run)(node).await
+    launcher::run_one(kind, &context, &node_args, shutdown).await
 }
 
 pub fn kinds() -> Vec<NodeKind> {
+    use a2v_graph::Config;
     vec![
         NodeKind {
             exec: "recorder",
             description: "records topics to a rosbag2 MCAP bag",
-            params: recorder::recorder_params,
-            run: |n| Box::pin(recorder::run_recorder(n)),
+            params: recorder::RecorderConfig::declare,
+            configure: |n| Box::pin(recorder::configure_recorder(n)),
         },
         NodeKind {
             exec: "motion_generator",
             description: "streams generated motions as joint states and tf",
-            params: a2v_motion_generator::node::params,
-            run: |n| Box::pin(a2v_motion_generator::node::run(n)),
+            params: a2v_motion_generator::node::Config::declare,
+            configure: |n| Box::pin(a2v_motion_generator::node::configure(n)),
         },
         NodeKind {
             exec: "avatar",
             description: "poses the body by the joint states and publishes its deformed mesh",
-            params: a2v_avatar::node::params,
-            run: |n| Box::pin(a2v_avatar::node::run(n)),
+            params: a2v_avatar::node::Config::declare,
+            configure: |n| Box::pin(a2v_avatar::node::configure(n)),
         },
         NodeKind {
             exec: "renderer",
             description: "renders the avatar's meshes from the cameras and publishes their images",
-            params: a2v_renderer::node::params,
-            run: |n| Box::pin(a2v_renderer::node::run(n)),
+            params: a2v_renderer::node::Config::declare,
+            configure: |n| Box::pin(a2v_renderer::node::configure(n)),
         },
         NodeKind {
             exec: "player",
             description: "plays a rosbag2 MCAP bag",
-            params: recorder::player_params,
-            run: |n| Box::pin(recorder::run_player(n)),
+            params: recorder::PlayerConfig::declare,
+            configure: |n| Box::pin(recorder::configure_player(n)),
         },
     ]
 }

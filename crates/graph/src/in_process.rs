@@ -90,11 +90,13 @@ impl Inbox {
 static REGISTRY: Mutex<Registry> = Mutex::new(Registry {
     writers: Vec::new(),
     readers: Vec::new(),
+    watchers: Vec::new(),
 });
 
 struct Registry {
     writers: Vec<Weak<Writer>>,
     readers: Vec<Weak<Reader>>,
+    watchers: Vec<Weak<Watcher>>,
 }
 
 impl Registry {
@@ -102,6 +104,7 @@ impl Registry {
         let mut registry = REGISTRY.lock().expect("in-process registry");
         registry.writers.retain(|w| w.strong_count() > 0);
         registry.readers.retain(|r| r.strong_count() > 0);
+        registry.watchers.retain(|w| w.strong_count() > 0);
         registry
     }
 
@@ -138,6 +141,38 @@ impl Writer {
         let mut state = self.state.lock().expect("in-process writer");
         state.inboxes.retain(|i| i.strong_count() > 0);
         state
+    }
+
+    /// This process's subscriptions and taps, and the DDS readers of other processes.
+    fn readers(&self, dds_type: &str) -> usize {
+        self.state().inboxes.len() + self.remote_readers(dds_type)
+    }
+
+    /// Readers that DDS must serve: those not of this process that match this writer, as DDS
+    /// matches them: the topic, the type, and a QoS request the writer's offer satisfies (a
+    /// reader that asks a volatile writer for transient-local durability hears nothing of it,
+    /// so it must not count as one waited for).
+    fn remote_readers(&self, dds_type: &str) -> usize {
+        let matches = |r: &SubscriptionBuiltinTopicData| {
+            *r.topic_name() == self.topic
+                && r.type_name() == dds_type
+                && self.offered.compliance_failure_wrt(&r.qos()).is_none()
+        };
+        let on_topic: Vec<GUID> = self
+            .participant
+            .discovered_readers()
+            .iter()
+            .filter(|r| matches(&r.subscription_topic_data))
+            .map(|r| r.reader_proxy.remote_reader_guid)
+            .collect();
+        if on_topic.is_empty() {
+            return 0;
+        }
+        let registry = Registry::lock();
+        on_topic
+            .iter()
+            .filter(|&&guid| !registry.readers().any(|r| r.guid == guid))
+            .count()
     }
 
     /// From now on `inbox` gets what this writer publishes, after its history if asked.
@@ -185,21 +220,74 @@ pub struct WriterInfo {
     pub offered: QosPolicies,
 }
 
-/// This process's live writers. A recorder in the process finds them here without waiting on
-/// discovery, which on one host reaches only as many participants as RustDDS announces itself
-/// to (12 slots): a launch of more nodes than that is still recorded whole.
-pub fn local_writers() -> Vec<WriterInfo> {
-    Registry::lock()
-        .writers()
-        .filter_map(|w| {
-            Some(WriterInfo {
-                guid: w.guid,
-                topic: w.topic.clone(),
-                dds_type_name: a2v_msgs::dds_type_name(w.type_name)?,
-                offered: w.offered.clone(),
-            })
+impl Writer {
+    fn info(&self) -> Option<WriterInfo> {
+        Some(WriterInfo {
+            guid: self.guid,
+            topic: self.topic.clone(),
+            dds_type_name: a2v_msgs::dds_type_name(self.type_name)?,
+            offered: self.offered.clone(),
         })
-        .collect()
+    }
+}
+
+/// A recorder's standing order: every writer of this process on its domain that it wants.
+struct Watcher {
+    domain: u16,
+    wants: Box<dyn Fn(&WriterInfo) -> bool + Send + Sync>,
+    feed: tokio::sync::mpsc::UnboundedSender<(WriterInfo, Tap)>,
+}
+
+impl Watcher {
+    /// Taps `writer` for this watcher if it wants it.
+    fn offer(&self, writer: &Writer) {
+        let Some(info) = writer.info() else { return };
+        if self.domain == writer.participant.domain_id() && (self.wants)(&info) {
+            let inbox = Inbox::new(DEPTH);
+            writer.attach(&inbox, true);
+            // A closed feed is a recording that ended: nothing to tap for.
+            let _ = self.feed.send((info, Tap { inbox }));
+        }
+    }
+}
+
+/// Taps, for a recorder, each writer of this process on `domain` that `wants` accepts: those
+/// live now, and each one created later as it is created, so that none of their samples is
+/// missed whichever node of a launch is configured first. Taps end when the feed is dropped.
+pub fn tap_writers(
+    domain: u16,
+    wants: impl Fn(&WriterInfo) -> bool + Send + Sync + 'static,
+) -> TapFeed {
+    let (feed, taps) = tokio::sync::mpsc::unbounded_channel();
+    let watcher = Arc::new(Watcher {
+        domain,
+        wants: Box::new(wants),
+        feed,
+    });
+    let mut registry = Registry::lock();
+    registry.writers().for_each(|w| watcher.offer(&w));
+    registry.watchers.push(Arc::downgrade(&watcher));
+    TapFeed {
+        _watcher: watcher,
+        taps,
+    }
+}
+
+/// The writers [`tap_writers`] taps, each with its tap, as they come.
+pub struct TapFeed {
+    _watcher: Arc<Watcher>,
+    taps: tokio::sync::mpsc::UnboundedReceiver<(WriterInfo, Tap)>,
+}
+
+impl TapFeed {
+    /// The next writer tapped (waits for one to be created).
+    pub async fn next(&mut self) -> (WriterInfo, Tap) {
+        // The feed's sender lives in the watcher this holds, so it never closes.
+        match self.taps.recv().await {
+            Some(tapped) => tapped,
+            None => std::future::pending().await,
+        }
+    }
 }
 
 /// Whether `guid` names a live writer of this process.
@@ -231,16 +319,6 @@ impl Tap {
     pub fn dropped(&self) -> u64 {
         self.inbox.dropped.load(Ordering::Relaxed)
     }
-}
-
-/// Taps the writer `guid` of this process: every sample it publishes from now on, after the
-/// history of a latched writer, the newest 1,000 kept. None if no writer of this process has
-/// that GUID.
-pub fn tap(guid: GUID) -> Option<Tap> {
-    let writer = Registry::lock().writers().find(|w| w.guid == guid)?;
-    let inbox = Inbox::new(DEPTH);
-    writer.attach(&inbox, true);
-    Some(Tap { inbox })
 }
 
 /// A node's publisher: this process's subscriptions and taps, and DDS for the world.
@@ -276,6 +354,9 @@ impl<M: Message> Publisher<M> {
         for reader in registry.readers().filter(|r| r.hears(&writer)) {
             writer.attach(&reader.inbox, reader.with_history);
         }
+        for watcher in registry.watchers.iter().filter_map(Weak::upgrade) {
+            watcher.offer(&writer);
+        }
         registry.writers.push(Arc::downgrade(&writer));
         Publisher {
             dds,
@@ -291,38 +372,15 @@ impl<M: Message> Publisher<M> {
     /// This process's subscriptions and taps, and the DDS readers of other processes that
     /// match this writer.
     pub fn subscription_count(&self) -> usize {
-        self.writer.state().inboxes.len() + self.remote_readers()
+        self.writer.readers(&M::dds_type_name())
     }
 
-    /// Readers that DDS must serve: those not of this process that match this writer, as DDS
-    /// matches them: the topic, the type, and a QoS request the writer's offer satisfies (a
-    /// reader that asks a volatile writer for transient-local durability hears nothing of it,
-    /// so it must not count as one waited for).
-    fn remote_readers(&self) -> usize {
-        let readers = self.writer.participant.discovered_readers();
-        let dds_type = M::dds_type_name();
-        let matches = |r: &SubscriptionBuiltinTopicData| {
-            *r.topic_name() == self.writer.topic
-                && *r.type_name() == dds_type
-                && self
-                    .writer
-                    .offered
-                    .compliance_failure_wrt(&r.qos())
-                    .is_none()
-        };
-        let on_topic: Vec<GUID> = readers
-            .iter()
-            .filter(|r| matches(&r.subscription_topic_data))
-            .map(|r| r.reader_proxy.remote_reader_guid)
-            .collect();
-        if on_topic.is_empty() {
-            return 0;
-        }
-        let registry = Registry::lock();
-        on_topic
-            .iter()
-            .filter(|&&guid| !registry.readers().any(|r| r.guid == guid))
-            .count()
+    /// [`Publisher::subscription_count`] as a function that outlives this borrow (a node's
+    /// wiring counts its publishers' readers with it).
+    pub(crate) fn reader_counter(&self) -> impl Fn() -> usize + Send + Sync + 'static {
+        // Weak: the count must not keep a dropped publisher's writer in the registry.
+        let (writer, dds_type) = (Arc::downgrade(&self.writer), M::dds_type_name());
+        move || writer.upgrade().map_or(0, |w| w.readers(&dds_type))
     }
 
     /// Publishes `message` to this process's subscriptions and taps, and to DDS where a reader
@@ -339,7 +397,7 @@ impl<M: Message> Publisher<M> {
             };
             self.deliver(sample);
         }
-        if latched || self.remote_readers() > 0 {
+        if latched || self.writer.remote_readers(&M::dds_type_name()) > 0 {
             self.dds.async_publish(message).await?;
         }
         Ok(())

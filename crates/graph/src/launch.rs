@@ -1,26 +1,15 @@
-//! ROS 2 YAML launch files (the `launch:` list of `arg`, `node` and `include` entities) and the
-//! launcher that runs their nodes in this process or each as its own `a2v run` process.
+//! ROS 2 YAML launch files: the `launch:` list of `arg`, `node` and `include` entities, read
+//! into the nodes to launch (see [`crate::launcher`] for running them).
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
 use anyhow::{bail, Context as _, Result};
-use futures::future::BoxFuture;
 use serde::Deserialize;
 
 use crate::args::{absolute_namespace, NodeArgs};
-use crate::params::{from_yaml, ParamSpec};
-use crate::{Node, Shutdown};
-
-/// A kind of node the `a2v` binary can run: its executable name, declarations and main.
-#[derive(Clone, Copy)]
-pub struct NodeKind {
-    pub exec: &'static str,
-    pub description: &'static str,
-    pub params: fn() -> Vec<ParamSpec>,
-    pub run: fn(Node) -> BoxFuture<'static, Result<()>>,
-}
+use crate::params::from_yaml;
 
 /// One node as a launch file describes it, substitutions resolved.
 #[derive(Clone, Debug, PartialEq)]
@@ -327,193 +316,6 @@ fn line_of(text: &str, needle: &str) -> usize {
         .position(|l| l.contains(needle))
         .map(|i| i + 1)
         .unwrap_or(0)
-}
-
-/// Resolves every launched node's parameters, so that a bad one stops the launch before any
-/// node starts (rather than leaving the others waiting for a node that never came up).
-pub fn check_params(kinds: &[NodeKind], nodes: &[LaunchNode]) -> Result<()> {
-    for launched in nodes {
-        let kind = find_kind(kinds, &launched.exec)?;
-        crate::node::resolve_params(kind.exec, &(kind.params)(), &launched.args)?;
-    }
-    Ok(())
-}
-
-/// Runs launched nodes in this process, restarting those marked respawn, until all have ended
-/// or shutdown is requested. Each node gets a DDS participant of its own, as a node of its own
-/// process would have (RustDDS neither delivers to nor reports the readers of a writer's own
-/// participant); between themselves they pass messages in process (see [`crate::in_process`]).
-pub async fn run_in_process(
-    discovery: &crate::Discovery,
-    kinds: &[NodeKind],
-    nodes: Vec<LaunchNode>,
-    shutdown: Shutdown,
-) -> Result<()> {
-    let mut tasks = Vec::new();
-    for launched in nodes {
-        let kind = *find_kind(kinds, &launched.exec)?;
-        let context = crate::context(discovery)?;
-        let shutdown = shutdown.clone();
-        tasks.push(tokio::spawn(async move {
-            loop {
-                let node = Node::new(&context, kind.exec, &(kind.params)(), &launched.args, shutdown.clone())?;
-                let name = node.fully_qualified_name().to_owned();
-                let result = (kind.run)(node).await;
-                if let Err(e) = &result {
-                    eprintln!("[ERROR] [launch]: node {name} failed: {e:#}");
-                }
-                if !launched.respawn || shutdown.is_triggered() {
-                    if launched.shutdown_on_exit && !shutdown.is_triggered() {
-                        eprintln!("[INFO] [launch]: {name} ended; shutting the launch down (on_exit: shutdown)");
-                        shutdown.trigger();
-                    }
-                    return result.with_context(|| format!("node {name}"));
-                }
-                eprintln!("[INFO] [launch]: respawning {name} in {:?}", launched.respawn_delay);
-                tokio::time::sleep(launched.respawn_delay).await;
-            }
-        }));
-    }
-    let mut first_error = None;
-    for task in tasks {
-        if let Err(e) = task.await.map_err(anyhow::Error::from).and_then(|r| r) {
-            first_error.get_or_insert(e);
-        }
-    }
-    first_error.map_or(Ok(()), Err)
-}
-
-/// Runs each launched node as its own `exe run EXEC --ros-args ...` process; on shutdown they get
-/// SIGINT and are waited for.
-pub async fn run_as_processes(
-    exe: &Path,
-    kinds: &[NodeKind],
-    nodes: Vec<LaunchNode>,
-    shutdown: Shutdown,
-) -> Result<()> {
-    let mut children = Vec::new();
-    for launched in &nodes {
-        find_kind(kinds, &launched.exec)?;
-        children.push(spawn_process(exe, launched)?);
-    }
-    let mut failed = Vec::new();
-    loop {
-        let mut running = false;
-        for (child, launched) in children.iter_mut().zip(&nodes) {
-            let Some(c) = child else { continue };
-            match c.try_wait()? {
-                None => running = true,
-                Some(status) if launched.respawn && !shutdown.is_triggered() => {
-                    eprintln!(
-                        "[INFO] [launch]: {} exited ({status}); respawning",
-                        launched.exec
-                    );
-                    tokio::time::sleep(launched.respawn_delay).await;
-                    *child = spawn_process(exe, launched)?;
-                    running = true;
-                }
-                Some(status) => {
-                    if !status.success() {
-                        failed.push(format!("{} ({status})", launched.exec));
-                    }
-                    if launched.shutdown_on_exit && !shutdown.is_triggered() {
-                        eprintln!("[INFO] [launch]: {} ended; shutting the launch down (on_exit: shutdown)", launched.exec);
-                        shutdown.trigger();
-                    }
-                    *child = None;
-                }
-            }
-        }
-        if !running {
-            break;
-        }
-        tokio::select! {
-            _ = shutdown.requested() => {
-                for c in children.iter_mut().flatten() {
-                    // SIGINT lets each node flush and close, as `ros2 launch` does.
-                    if let Some(pid) = rustix::process::Pid::from_raw(c.id() as i32) {
-                        let _ = rustix::process::kill_process(pid, rustix::process::Signal::INT);
-                    }
-                }
-                for c in children.iter_mut().flatten() {
-                    let _ = c.wait();
-                }
-                break;
-            }
-            _ = tokio::time::sleep(Duration::from_millis(100)) => {}
-        }
-    }
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        bail!("nodes failed: {}", failed.join(", "))
-    }
-}
-
-fn spawn_process(exe: &Path, launched: &LaunchNode) -> Result<Option<std::process::Child>> {
-    use std::os::unix::process::CommandExt;
-    let mut cmd = std::process::Command::new(exe);
-    cmd.args(["run", &launched.exec])
-        .args(to_ros_args(&launched.args));
-    // A group of its own: a terminal's Ctrl-C reaches the launcher alone, which forwards one
-    // SIGINT (a second one would make a node exit without closing what it has open).
-    cmd.process_group(0);
-    Ok(Some(cmd.spawn().with_context(|| {
-        format!("cannot start {} for node {}", exe.display(), launched.exec)
-    })?))
-}
-
-/// The `--ros-args` command line that reproduces these node arguments.
-pub fn to_ros_args(args: &NodeArgs) -> Vec<String> {
-    let mut out = vec!["--ros-args".to_owned()];
-    if let Some(name) = &args.name {
-        out.extend(["-r".into(), format!("__node:={name}")]);
-    }
-    out.extend(["-r".into(), format!("__ns:={}", args.namespace)]);
-    for f in &args.params_files {
-        out.extend(["--params-file".into(), f.display().to_string()]);
-    }
-    for (name, value) in &args.params {
-        out.extend(["-p".into(), format!("{name}:={}", value_to_arg(value))]);
-    }
-    for (from, to) in &args.remaps {
-        out.extend(["-r".into(), format!("{from}:={to}")]);
-    }
-    out
-}
-
-fn value_to_arg(v: &crate::ParameterValue) -> String {
-    use crate::ParameterValue as P;
-    let quote = |s: &str| {
-        serde_yaml::to_string(s)
-            .unwrap_or_default()
-            .trim()
-            .to_owned()
-    };
-    match v {
-        P::Boolean(b) => b.to_string(),
-        P::Integer(i) => i.to_string(),
-        P::Double(d) => format!("{d:?}"),
-        P::String(s) => quote(s),
-        P::StringArray(a) => format!(
-            "[{}]",
-            a.iter().map(|s| quote(s)).collect::<Vec<_>>().join(", ")
-        ),
-        P::IntegerArray(a) => format!("{a:?}"),
-        P::DoubleArray(a) => format!("{a:?}"),
-        P::BooleanArray(a) => format!("{a:?}"),
-        P::ByteArray(a) => format!("{a:?}"),
-        P::NotSet => String::new(),
-    }
-}
-
-pub fn find_kind<'a>(kinds: &'a [NodeKind], exec: &str) -> Result<&'a NodeKind> {
-    kinds.iter().find(|k| k.exec == exec).with_context(|| {
-        format!(
-            "no node named '{exec}' (available: {})",
-            kinds.iter().map(|k| k.exec).collect::<Vec<_>>().join(", ")
-        )
-    })
 }
 
 #[cfg(test)]

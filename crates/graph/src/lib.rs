@@ -4,19 +4,24 @@
 
 pub mod args;
 pub mod background;
+pub mod config;
 pub mod discovery;
 pub mod in_process;
 pub mod launch;
+pub mod launcher;
 pub mod logging;
 pub mod node;
+mod param_services;
 pub mod params;
 pub mod qos;
 pub mod shutdown;
+pub mod wiring;
 
 pub use args::{LogLevel, NodeArgs};
+pub use config::Config;
 pub use discovery::{Discovery, DiscoveryRange};
 pub use in_process::{Publisher, Subscription};
-pub use launch::NodeKind;
+pub use launcher::{Active, NodeKind};
 pub use node::Node;
 pub use params::{ParamSpec, ParameterValue, Params};
 pub use ros2_client::{Context, QosProfile};

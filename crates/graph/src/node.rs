@@ -13,6 +13,7 @@ use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
 use crate::in_process::{Publisher, Subscription};
 use crate::params::{from_params_file, ParamSpec, Params};
 use crate::shutdown::Shutdown;
+use crate::wiring::{Endpoint, Wiring};
 
 /// A node's fully qualified name and its parameters as [`Node::new`] resolves them (defaults,
 /// then params files, then single parameters), checked against `specs`.
@@ -41,6 +42,8 @@ pub struct Node {
     remaps: Vec<(String, String)>,
     params: Params,
     shutdown: Shutdown,
+    wiring: Wiring,
+    services: tokio::task::JoinHandle<()>,
 }
 
 impl Node {
@@ -61,7 +64,10 @@ impl Node {
         }
 
         let options = params.iter().fold(
-            NodeOptions::new().enable_rosout(true),
+            // Served by crate::param_services instead, with descriptions and ranges.
+            NodeOptions::new()
+                .enable_rosout(true)
+                .start_parameter_services(false),
             |o, (name, value)| o.declare_parameter(name, value.clone()),
         );
         let node_name = NodeName::new(&namespace, &base_name)
@@ -69,6 +75,8 @@ impl Node {
         let mut inner = context
             .new_node(node_name, options)
             .map_err(|e| anyhow::anyhow!("cannot create node {fqn}: {e:?}"))?;
+        let services =
+            crate::param_services::serve(&mut inner, &fqn, specs.to_vec(), params.clone())?;
         let spinner = inner
             .spinner()
             .map_err(|e| anyhow::anyhow!("cannot start the spinner of {fqn}: {e:?}"))?;
@@ -93,6 +101,8 @@ impl Node {
             remaps,
             params,
             shutdown,
+            wiring: Wiring::default(),
+            services,
         })
     }
 
@@ -110,6 +120,11 @@ impl Node {
 
     pub fn shutdown(&self) -> &Shutdown {
         &self.shutdown
+    }
+
+    /// What the node publishes, subscribes to and records, so far.
+    pub fn wiring(&self) -> &Wiring {
+        &self.wiring
     }
 
     pub fn ros(&mut self) -> &mut ros2_client::Node {
@@ -149,12 +164,11 @@ impl Node {
             .inner
             .create_publisher(&topic, Some(qos.clone()))
             .map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))?;
-        Ok(Publisher::new(
-            dds,
-            &qos,
-            &topic.name(),
-            self.context.domain_participant(),
-        ))
+        let publisher = Publisher::new(dds, &qos, &topic.name(), self.context.domain_participant());
+        let endpoint = Endpoint::new(&self.resolve(name), M::TYPE_NAME, &qos);
+        self.wiring
+            .publishes(endpoint, Box::new(publisher.reader_counter()));
+        Ok(publisher)
     }
 
     pub fn subscription<M: Message>(
@@ -167,6 +181,8 @@ impl Node {
             .inner
             .create_subscription(&topic, Some(qos.clone()))
             .map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))?;
+        self.wiring
+            .subscribes(Endpoint::new(&self.resolve(name), M::TYPE_NAME, &qos));
         Ok(Subscription::new(
             dds,
             &qos,
@@ -245,6 +261,7 @@ impl Node {
 
 impl Drop for Node {
     fn drop(&mut self) {
+        self.services.abort();
         crate::logging::remove_sink(&self.fqn);
     }
 }

@@ -13,16 +13,111 @@ pub use ros2_client::parameters::ParameterValue;
 pub struct ParamSpec {
     pub name: &'static str,
     pub default: ParameterValue,
-    pub description: &'static str,
+    description: String,
+    pub range: Option<Range>,
+    /// The values a string may take (empty: any).
+    pub choices: &'static [&'static str],
+}
+
+/// The closed interval a number must lie in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Range {
+    Integer(i64, i64),
+    Double(f64, f64),
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Range::Integer(lo, i64::MAX) => write!(f, "at least {lo}"),
+            Range::Integer(lo, hi) => write!(f, "{lo} to {hi}"),
+            Range::Double(lo, f64::INFINITY) => write!(f, "at least {lo}"),
+            Range::Double(lo, hi) => write!(f, "{lo} to {hi}"),
+        }
+    }
 }
 
 impl ParamSpec {
-    pub fn new(name: &'static str, default: impl Into<Value>, description: &'static str) -> Self {
+    pub fn new(name: &'static str, default: impl Into<Value>, description: &str) -> Self {
         ParamSpec {
             name,
             default: default.into().0,
-            description,
+            // Doc comments arrive as lines with their leading spaces.
+            description: description.split_whitespace().collect::<Vec<_>>().join(" "),
+            range: None,
+            choices: &[],
         }
+    }
+
+    /// A parameter read as `T`, with the range `T` implies.
+    pub fn typed<T: crate::config::ParamType>(
+        name: &'static str,
+        default: T,
+        description: &str,
+    ) -> Self {
+        ParamSpec {
+            range: T::implied_range(),
+            ..ParamSpec::new(name, Value(default.to_value()), description)
+        }
+    }
+
+    /// Values must lie in `lo..=hi` (integers for an integer parameter).
+    pub fn range(mut self, lo: f64, hi: f64) -> Self {
+        self.range = Some(match self.default {
+            ParameterValue::Integer(_) => Range::Integer(lo as i64, hi as i64),
+            _ => Range::Double(lo, hi),
+        });
+        self
+    }
+
+    pub fn choices(mut self, choices: &'static [&'static str]) -> Self {
+        self.choices = choices;
+        self
+    }
+
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// What a value must be beyond its type, in words (empty: nothing).
+    pub fn constraints(&self) -> String {
+        match (self.range, self.choices) {
+            (Some(range), _) => range.to_string(),
+            (None, []) => String::new(),
+            (None, choices) => one_of(choices),
+        }
+    }
+
+    fn check(&self, value: &ParameterValue) -> Result<()> {
+        let fits = match (self.range, value) {
+            (Some(Range::Integer(lo, hi)), ParameterValue::Integer(v)) => (lo..=hi).contains(v),
+            (Some(Range::Double(lo, hi)), ParameterValue::Double(v)) => (lo..=hi).contains(v),
+            _ => true,
+        };
+        if !fits {
+            bail!(
+                "{} is out of range: expects {}",
+                show(value),
+                self.constraints()
+            );
+        }
+        if let (ParameterValue::String(s), [_, ..]) = (value, self.choices) {
+            if !self.choices.contains(&s.as_str()) {
+                bail!(
+                    "{s:?} is not one of its values: expects {}",
+                    one_of(self.choices)
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+fn one_of(choices: &[&str]) -> String {
+    match choices {
+        [] => String::new(),
+        [one] => (*one).to_owned(),
+        [rest @ .., last] => format!("{} or {last}", rest.join(", ")),
     }
 }
 
@@ -85,6 +180,7 @@ impl Params {
                 );
             };
             let value = coerce(value.clone(), &spec.default)
+                .and_then(|v| spec.check(&v).map(|()| v))
                 .with_context(|| format!("parameter '{name}' of node {node}"))?;
             values.insert(name.clone(), value);
         }
@@ -99,38 +195,11 @@ impl Params {
         self.values.get(name)
     }
 
-    pub fn f64(&self, name: &str) -> f64 {
+    /// The value of a declared parameter, read as its declared type.
+    pub fn get_as<T: crate::config::ParamType>(&self, name: &str) -> T {
         match self.values.get(name) {
-            Some(ParameterValue::Double(v)) => *v,
-            other => panic!("parameter '{name}' is not a declared double: {other:?}"),
-        }
-    }
-
-    pub fn i64(&self, name: &str) -> i64 {
-        match self.values.get(name) {
-            Some(ParameterValue::Integer(v)) => *v,
-            other => panic!("parameter '{name}' is not a declared integer: {other:?}"),
-        }
-    }
-
-    pub fn bool(&self, name: &str) -> bool {
-        match self.values.get(name) {
-            Some(ParameterValue::Boolean(v)) => *v,
-            other => panic!("parameter '{name}' is not a declared bool: {other:?}"),
-        }
-    }
-
-    pub fn str(&self, name: &str) -> &str {
-        match self.values.get(name) {
-            Some(ParameterValue::String(v)) => v,
-            other => panic!("parameter '{name}' is not a declared string: {other:?}"),
-        }
-    }
-
-    pub fn strings(&self, name: &str) -> &[String] {
-        match self.values.get(name) {
-            Some(ParameterValue::StringArray(v)) => v,
-            other => panic!("parameter '{name}' is not a declared string array: {other:?}"),
+            Some(value) => T::from_value(value),
+            None => panic!("parameter '{name}' is not declared"),
         }
     }
 }
@@ -370,8 +439,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            (p.f64("rate"), p.str("action"), p.bool("loop")),
-            (30.0, "run", true)
+            (
+                p.get_as::<f64>("rate"),
+                p.get_as::<String>("action"),
+                p.get_as::<bool>("loop")
+            ),
+            (30.0, "run".to_owned(), true)
         );
         let unknown = Params::resolve("/g", &specs(), &[("speed".into(), P::Integer(1))])
             .unwrap_err()

@@ -4,7 +4,7 @@
 
 use std::collections::VecDeque;
 
-use a2v_graph::{qos, Node, ParamSpec};
+use a2v_graph::{qos, Active, Config as _, Node, Publisher, Subscription};
 use a2v_msgs::action2video_msgs::{AvatarTopology, DeformedMesh};
 use a2v_msgs::builtin_interfaces::Time;
 use a2v_msgs::sensor_msgs::JointState;
@@ -18,18 +18,29 @@ use nalgebra::Isometry3;
 use crate::avatar::Avatar;
 use crate::body::{assets_dir, Body, Resolution};
 use crate::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
+use crate::ros;
 
-pub fn params() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::new("avatar", "bundled", "bundled (the shipped avatar), template (the untextured MakeHuman body at `resolution`), a .glb from `a2v avatar build`, or a photo to build one from at start-up"),
-        ParamSpec::new("resolution", "full", "the template's mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc"),
-        ParamSpec::new("deformation", "arap", "arap (as rigid as possible towards the skinned body) or lbs (linear blend skinning)"),
-        ParamSpec::new("arap_iterations", 1i64, "ARAP local/global iterations per frame, from the last frame's correction"),
-        ParamSpec::new("target_weight", DEFAULT_TARGET_WEIGHT, "ARAP's pull towards the skinned body, relative to its rigidity"),
-        ParamSpec::new("frame_prefix", "", "the skeleton's tf frame prefix (its generator's frame_prefix), to find its root on /tf"),
-        ParamSpec::new("marker_rate", 5.0, "avatar/marker messages per second of the stream at most (0: none); each carries the whole mesh"),
-        ParamSpec::new("mesh_subscribers", 0i64, "readers of avatar/mesh to wait for (up to 30 s) before the first mesh (a renderer, a recorder), so that they miss none"),
-    ]
+a2v_graph::node_config! {
+    pub struct Config {
+        /// bundled (the shipped avatar), template (the untextured MakeHuman body at
+        /// `resolution`), a .glb from `a2v avatar build`, or a photo to build one from at
+        /// start-up.
+        avatar: String = "bundled",
+        /// The template's mesh: full (13,380 vertices), notoes, 10pc, 5pc or 3pc.
+        resolution: String = "full", choices("full", "notoes", "10pc", "5pc", "3pc"),
+        /// arap (as rigid as possible towards the skinned body) or lbs (linear blend skinning).
+        deformation: String = "arap", choices("arap", "lbs"),
+        /// ARAP local/global iterations per frame, from the last frame's correction.
+        arap_iterations: usize = 1, range(1, 100),
+        /// ARAP's pull towards the skinned body, relative to its rigidity.
+        target_weight: f64 = DEFAULT_TARGET_WEIGHT, range(1e-6, 1e6),
+        /// The skeleton's tf frame prefix (its generator's frame_prefix), to find its root on
+        /// /tf.
+        frame_prefix: String = "",
+        /// avatar/marker messages per second of the stream at most (0: none); each carries the
+        /// whole mesh.
+        marker_rate: f64 = 5.0, range(0.0, 1000.0),
+    }
 }
 
 /// Root transforms heard on /tf, newest last: a joint state takes the one with its stamp.
@@ -48,7 +59,7 @@ impl Roots {
             self.recent.push_back((
                 t.header.stamp.clone(),
                 t.header.frame_id.clone(),
-                crate::ros::isometry(&t.transform),
+                ros::isometry(&t.transform),
             ));
             if self.recent.len() > 64 {
                 self.recent.pop_front();
@@ -121,109 +132,169 @@ fn load(
     }
 }
 
-pub async fn run(mut node: Node) -> Result<()> {
-    let p = node.params().clone();
-    let resolution = Resolution::parse(p.str("resolution"))?;
-    let iterations = usize::try_from(p.i64("arap_iterations"))
-        .ok()
-        .filter(|&i| i > 0)
-        .context("arap_iterations must be positive")?;
-    let method = Method::parse(p.str("deformation"), iterations)?;
-    let (body, texture) = load(p.str("avatar"), resolution, &node)?;
-    let deformer = Deformer::new(&body, method, p.f64("target_weight"))?;
-    let mut avatar = Avatar::new(body, deformer);
-    // In stream time (the joint states' stamps), so that a node running behind, or a bag
-    // replayed fast, sends no more markers per second of motion than asked.
-    let marker_period = match p.f64("marker_rate") {
-        r if r > 0.0 && r.is_finite() => Some((1e9 / r) as i64),
-        _ => None,
+/// Loads (or builds) the body and makes the node's topics.
+pub async fn configure(mut node: Node) -> Result<Active> {
+    let config = Config::read(node.params());
+    let resolution = Resolution::parse(&config.resolution)?;
+    let method = Method::parse(&config.deformation, config.arap_iterations)?;
+    let (body, texture) = load(&config.avatar, resolution, &node)?;
+    let deformer = Deformer::new(&body, method, config.target_weight)?;
+    let avatar = Avatar::new(body, deformer);
+    let colors = ros::colours(&avatar.body, texture.as_ref());
+    let inputs = Inputs {
+        descriptions: node.subscription("robot_description", qos::latched())?,
+        tf: node.subscription("/tf", qos::reliable())?,
+        joints: node.subscription("joint_states", qos::reliable())?,
     };
-    let topology_id = 1;
-    let mesh_out = node.publisher::<DeformedMesh>("avatar/mesh", qos::reliable())?;
-    let topology_out = node.publisher::<AvatarTopology>("avatar/topology", qos::latched())?;
-    let marker_out = node.publisher::<Marker>("avatar/marker", qos::reliable())?;
-    // Its readers first, then its inputs: a generator waiting for this subscription streams
-    // only once each mesh has somewhere to go (joint states heard while waiting would be
-    // dropped beyond the subscription's depth).
-    node.wait_for_subscribers(
-        &mesh_out,
-        usize::try_from(p.i64("mesh_subscribers")).unwrap_or(0),
-        std::time::Duration::from_secs(30),
-    )
-    .await;
-    let descriptions =
-        node.subscription::<std_msgs::String>("robot_description", qos::latched())?;
-    let tf = node.subscription::<TFMessage>("/tf", qos::reliable())?;
-    let joints = node.subscription::<JointState>("joint_states", qos::reliable())?;
-    let (mut descriptions, mut joints, mut tf) = (
-        std::pin::pin!(descriptions.async_stream()),
-        std::pin::pin!(joints.async_stream()),
-        std::pin::pin!(tf.async_stream()),
-    );
-    let mut roots = Roots {
-        child: format!("{}base_link", p.str("frame_prefix")),
-        recent: VecDeque::new(),
+    let posing = Posing {
+        out: Outputs {
+            mesh: node.publisher("avatar/mesh", qos::reliable())?,
+            topology: node.publisher("avatar/topology", qos::latched())?,
+            marker: node.publisher("avatar/marker", qos::reliable())?,
+        },
+        roots: Roots {
+            child: format!("{}base_link", config.frame_prefix),
+            recent: VecDeque::new(),
+        },
+        // In stream time (the joint states' stamps), so that a node running behind, or a bag
+        // replayed fast, sends no more markers per second of motion than asked.
+        marker_period: (config.marker_rate > 0.0).then(|| (1e9 / config.marker_rate) as i64),
+        last_marker: None,
+        topology_sent: false,
+        avatar,
+        texture,
+        colors,
+        method,
     };
-    let colors = crate::ros::colours(&avatar.body, texture.as_ref());
-    let mut last_marker: Option<i64> = None;
-    let mut topology_sent = false;
-    node.info(format!(
-        "avatar of {} vertices, deformed by {method:?}; waiting for robot_description",
-        avatar.body.positions.len()
-    ));
-    let shutdown = node.shutdown().clone();
-    loop {
-        tokio::select! {
-            // Joint states before /tf, which carries every skeleton's transforms and can keep a
-            // branch ready all the time; a joint state first takes in the /tf that has arrived,
-            // which holds its frame's root (the generator sends /tf first).
-            biased;
-            _ = shutdown.requested() => break,
-            description = descriptions.next() => match description {
-                Some(Ok((d, _))) => match avatar.set_description(&d.data) {
-                    Ok(name) => node.info(format!("retargeting from robot '{name}'")),
-                    Err(e) => node.error(format!("cannot drive the avatar from this robot_description: {e:#}")),
+    Ok(Box::pin(posing.run(node, inputs)))
+}
+
+struct Outputs {
+    mesh: Publisher<DeformedMesh>,
+    topology: Publisher<AvatarTopology>,
+    marker: Publisher<Marker>,
+}
+
+struct Inputs {
+    descriptions: Subscription<std_msgs::String>,
+    tf: Subscription<TFMessage>,
+    joints: Subscription<JointState>,
+}
+
+/// The node once configured: the body and what it has sent.
+struct Posing {
+    avatar: Avatar,
+    texture: Option<image::RgbImage>,
+    colors: Vec<std_msgs::ColorRGBA>,
+    method: Method,
+    out: Outputs,
+    roots: Roots,
+    marker_period: Option<i64>,
+    last_marker: Option<i64>,
+    topology_sent: bool,
+}
+
+const TOPOLOGY_ID: u32 = 1;
+
+impl Posing {
+    async fn run(mut self, node: Node, inputs: Inputs) -> Result<()> {
+        let (mut descriptions, mut joints, mut tf) = (
+            std::pin::pin!(inputs.descriptions.async_stream()),
+            std::pin::pin!(inputs.joints.async_stream()),
+            std::pin::pin!(inputs.tf.async_stream()),
+        );
+        node.info(format!(
+            "avatar of {} vertices, deformed by {:?}; waiting for robot_description",
+            self.avatar.body.positions.len(),
+            self.method
+        ));
+        let shutdown = node.shutdown().clone();
+        loop {
+            tokio::select! {
+                // Joint states before /tf, which carries every skeleton's transforms and can keep a
+                // branch ready all the time; a joint state first takes in the /tf that has arrived,
+                // which holds its frame's root (the generator sends /tf first).
+                biased;
+                _ = shutdown.requested() => break,
+                description = descriptions.next() => match description {
+                    Some(Ok((d, _))) => match self.avatar.set_description(&d.data) {
+                        Ok(name) => node.info(format!("retargeting from robot '{name}'")),
+                        Err(e) => node.error(format!("cannot drive the avatar from this robot_description: {e:#}")),
+                    },
+                    Some(Err(e)) => node.warn(format!("dropped an unreadable robot_description: {e:?}")),
+                    None => {}
                 },
-                Some(Err(e)) => node.warn(format!("dropped an unreadable robot_description: {e:?}")),
-                None => {}
-            },
-            state = joints.next() => match state {
-                Some(Ok((state, _))) => {
-                    // Bounded: under a flood of other skeletons' /tf it would never end.
-                    for _ in 0..64 {
-                        match tf.next().now_or_never() {
-                            Some(Some(Ok((message, _)))) => roots.hear(&message),
-                            _ => break,
+                state = joints.next() => match state {
+                    Some(Ok((state, _))) => {
+                        // Bounded: under a flood of other skeletons' /tf it would never end.
+                        for _ in 0..64 {
+                            match tf.next().now_or_never() {
+                                Some(Some(Ok((message, _)))) => self.roots.hear(&message),
+                                _ => break,
+                            }
                         }
+                        self.pose(&node, &state).await?;
                     }
-                    let (world, root) = roots.at(&state.header.stamp);
-                    let header = Header { stamp: state.header.stamp.clone(), frame_id: world };
-                    let deformed = match avatar.pose(&state.name, &state.position, &root) {
-                        Ok(d) => d.to_vec(),
-                        Err(why) => {
-                            node.warn(format!("skipped a joint state: {why}"));
-                            continue;
-                        }
-                    };
-                    if !topology_sent {
-                        topology_out.async_publish(crate::ros::topology(&avatar.body, texture.as_ref(), topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/topology: {e:?}"))?;
-                        topology_sent = true;
-                    }
-                    mesh_out.async_publish(crate::ros::mesh(&avatar.body, &deformed, topology_id, header.clone())).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/mesh: {e:?}"))?;
-                    if let Some(period) = marker_period {
-                        let stamp = header.stamp.as_nanos();
-                        // A stamp before the last marker's: the stream started over.
-                        if last_marker.is_none_or(|t| !(0..period).contains(&(stamp - t))) {
-                            last_marker = Some(stamp);
-                            marker_out.async_publish(crate::ros::marker(&avatar.body, &deformed, &colors, header)).await.map_err(|e| anyhow::anyhow!("cannot publish avatar/marker: {e:?}"))?;
-                        }
-                    }
-                }
-                Some(Err(e)) => node.warn(format!("dropped an unreadable joint state: {e:?}")),
-                None => {}
-            },
-            message = tf.next() => if let Some(Ok((message, _))) = message { roots.hear(&message) },
+                    Some(Err(e)) => node.warn(format!("dropped an unreadable joint state: {e:?}")),
+                    None => {}
+                },
+                message = tf.next() => if let Some(Ok((message, _))) = message { self.roots.hear(&message) },
+            }
         }
+        Ok(())
     }
-    Ok(())
+
+    /// Poses the body by `state` and sends its mesh (after the topology, the first time) and,
+    /// at the marker rate, its marker.
+    async fn pose(&mut self, node: &Node, state: &JointState) -> Result<()> {
+        let (world, root) = self.roots.at(&state.header.stamp);
+        let header = Header {
+            stamp: state.header.stamp.clone(),
+            frame_id: world,
+        };
+        let deformed = match self.avatar.pose(&state.name, &state.position, &root) {
+            Ok(d) => d.to_vec(),
+            Err(why) => {
+                node.warn(format!("skipped a joint state: {why}"));
+                return Ok(());
+            }
+        };
+        let body = &self.avatar.body;
+        if !self.topology_sent {
+            let topology = ros::topology(body, self.texture.as_ref(), TOPOLOGY_ID, header.clone());
+            self.out
+                .topology
+                .async_publish(topology)
+                .await
+                .map_err(failed("avatar/topology"))?;
+            self.topology_sent = true;
+        }
+        let mesh = ros::mesh(body, &deformed, TOPOLOGY_ID, header.clone());
+        self.out
+            .mesh
+            .async_publish(mesh)
+            .await
+            .map_err(failed("avatar/mesh"))?;
+        if let Some(period) = self.marker_period {
+            let stamp = header.stamp.as_nanos();
+            // A stamp before the last marker's: the stream started over.
+            if self
+                .last_marker
+                .is_none_or(|t| !(0..period).contains(&(stamp - t)))
+            {
+                self.last_marker = Some(stamp);
+                let marker = ros::marker(body, &deformed, &self.colors, header);
+                self.out
+                    .marker
+                    .async_publish(marker)
+                    .await
+                    .map_err(failed("avatar/marker"))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn failed<E: std::fmt::Debug>(topic: &'static str) -> impl Fn(E) -> anyhow::Error {
+    move |e| anyhow::anyhow!("cannot publish {topic}: {e:?}")
 }

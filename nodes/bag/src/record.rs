@@ -56,179 +56,270 @@ pub async fn record(
     shutdown: Shutdown,
     log: impl Fn(String),
 ) -> Result<BagMetadata> {
-    let mut bag = BagWriter::create(&options.output, options.bag.clone())?;
-    let (tx, rx) = std::sync::mpsc::sync_channel::<ToWriter>(4096);
-    let max = options.max_messages;
-    let stop_writer = shutdown.clone();
-    let writer = std::thread::Builder::new()
-        .name("bag-writer".into())
-        .spawn(move || -> Result<BagMetadata> {
-            let mut written = 0u64;
-            for item in rx {
-                match item {
-                    ToWriter::Topic {
-                        name,
-                        type_name,
-                        qos,
-                    } => bag.add_topic(&name, &type_name, vec![qos])?,
-                    ToWriter::Message {
-                        topic,
-                        log_time,
-                        publish_time,
-                        data,
-                    } => {
-                        bag.write(&topic, log_time, publish_time, &data)?;
-                        written += 1;
-                        if max.is_some_and(|m| written >= m) {
-                            stop_writer.trigger();
-                            break;
+    Recording::start(context, options)?.run(shutdown, log).await
+}
+
+/// A recording under way: the bag's writer thread, and the taps it has on this process's
+/// writers from the start, so that none of their messages is missed however soon they come.
+pub struct Recording {
+    context: Context,
+    options: RecordOptions,
+    tx: SyncSender<ToWriter>,
+    writer: std::thread::JoinHandle<Result<BagMetadata>>,
+    /// Triggered by the writer once it has written `max_messages`.
+    full: Shutdown,
+    local: in_process::TapFeed,
+}
+
+impl Recording {
+    /// Creates the bag and taps this process's writers of the topics to record.
+    pub fn start(context: &Context, options: RecordOptions) -> Result<Self> {
+        let mut bag = BagWriter::create(&options.output, options.bag.clone())?;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<ToWriter>(4096);
+        let (max, full) = (options.max_messages, Shutdown::new());
+        let stop = full.clone();
+        let writer = std::thread::Builder::new()
+            .name("bag-writer".into())
+            .spawn(move || -> Result<BagMetadata> {
+                let mut written = 0u64;
+                for item in rx {
+                    match item {
+                        ToWriter::Topic {
+                            name,
+                            type_name,
+                            qos,
+                        } => bag.add_topic(&name, &type_name, vec![qos])?,
+                        ToWriter::Message {
+                            topic,
+                            log_time,
+                            publish_time,
+                            data,
+                        } => {
+                            bag.write(&topic, log_time, publish_time, &data)?;
+                            written += 1;
+                            if max.is_some_and(|m| written >= m) {
+                                stop.trigger();
+                                break;
+                            }
                         }
                     }
                 }
-            }
-            bag.close()
-        })?;
+                bag.close()
+            })?;
+        let filter = TopicFilter::new(&options);
+        let local =
+            in_process::tap_writers(context.domain_id(), move |w| filter.wants(w).is_some());
+        Ok(Recording {
+            context: context.clone(),
+            options,
+            tx,
+            writer,
+            full,
+            local,
+        })
+    }
 
-    let participant = context.domain_participant();
-    let subscriber = participant.create_subscriber(&QosPolicies::builder().build())?;
-    let mut recorded = BTreeSet::new();
-    let mut over_dds = BTreeSet::new();
-    let mut tapped = BTreeSet::new();
-    let (mut dds_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
-    // The taps' forwarders end with the recording, whichever way it ends.
-    let taps_end = Shutdown::new();
-    let wanted: BTreeSet<String> = options
-        .topics
-        .iter()
-        .map(|t| a2v_graph::args::resolve_name(t, "/", "recorder"))
-        .collect();
-    let mut poll = tokio::time::interval(Duration::from_millis(50));
-    'discovery: loop {
-        tokio::select! {
-            _ = shutdown.requested() => break,
-            _ = poll.tick() => {}
-        }
-        // This process's writers come from its registry, the others' from discovery.
-        let discovered = participant.discovered_writers().into_iter().map(|w| {
-            let data = w.publication_topic_data;
-            WriterInfo {
-                guid: w.writer_proxy.remote_writer_guid,
-                offered: data.qos(),
-                topic: data.topic_name,
-                dds_type_name: data.type_name,
-            }
-        });
-        for writer in in_process::local_writers().into_iter().chain(discovered) {
-            let Some(topic) = writer
-                .topic
-                .strip_prefix("rt")
-                .filter(|t| t.starts_with('/'))
-            else {
-                continue;
-            };
-            let Some(type_name) = a2v_msgs::ros_type_name(&writer.dds_type_name) else {
-                continue;
-            };
-            let included = if options.topics.is_empty() {
-                options.all
-            } else {
-                wanted.contains(topic)
-            };
-            let guid = writer.guid;
-            // A writer of this process is tapped; any other is heard over DDS.
-            let local = in_process::is_local(guid);
-            if !included
-                || (local && tapped.contains(&guid))
-                || (!local && over_dds.contains(topic))
-            {
-                continue;
-            }
-            let offered = offered_profile(&writer.offered);
-            if recorded.insert(topic.to_owned()) {
-                if a2v_msgs::definition::full_definition(&type_name).is_none() {
-                    log(format!("no message definition for {type_name}: {topic} is recorded with an empty schema"));
-                }
-                log(format!(
-                    "recording {topic} ({type_name}, {})",
-                    describe(&offered)
-                ));
-                if tx
-                    .send(ToWriter::Topic {
-                        name: topic.to_owned(),
-                        type_name,
-                        qos: QosYaml::from(&offered),
-                    })
-                    .is_err()
-                {
-                    break 'discovery;
-                }
-            }
-            let (tx, name) = (tx.clone(), topic.to_owned());
-            if local {
-                tapped.insert(guid);
-                let Some(tap) = in_process::tap(guid) else {
+    /// Records until `shutdown` or `max_messages`: what this process's writers publish from
+    /// their taps, and the other processes' topics over DDS as discovery finds them.
+    pub async fn run(mut self, shutdown: Shutdown, log: impl Fn(String)) -> Result<BagMetadata> {
+        let participant = self.context.domain_participant();
+        let subscriber = participant.create_subscriber(&QosPolicies::builder().build())?;
+        let filter = TopicFilter::new(&self.options);
+        let (mut recorded, mut over_dds) = (BTreeSet::new(), BTreeSet::new());
+        let (mut dds_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
+        // The taps' forwarders end with the recording, whichever way it ends.
+        let taps_end = Shutdown::new();
+        let mut poll = tokio::time::interval(Duration::from_millis(50));
+        loop {
+            let (writer, tap) = tokio::select! {
+                _ = shutdown.requested() => break,
+                _ = self.full.requested() => break,
+                tapped = self.local.next() => tapped,
+                _ = poll.tick() => {
+                    let discovered = participant.discovered_writers().into_iter().map(|w| {
+                        let data = w.publication_topic_data;
+                        WriterInfo {
+                            guid: w.writer_proxy.remote_writer_guid,
+                            offered: data.qos(),
+                            topic: data.topic_name,
+                            dds_type_name: data.type_name,
+                        }
+                    });
+                    // This process's writers are tapped; only the others are heard over DDS.
+                    for writer in discovered.filter(|w| !in_process::is_local(w.guid)) {
+                        let Some(topic) = filter.wants(&writer).map(str::to_owned) else {
+                            continue;
+                        };
+                        if over_dds.contains(&topic) {
+                            continue;
+                        }
+                        // A bag writer that has stopped is seen as the recording's end next round.
+                        if !self.add_topic(&writer, &mut recorded, &log) {
+                            break;
+                        }
+                        let reader = subscribe(&participant, &subscriber, &writer, &topic)?;
+                        dds_tasks.push(tokio::spawn(forward_dds(reader, topic.clone(), self.tx.clone())));
+                        over_dds.insert(topic);
+                    }
                     continue;
-                };
-                tap_tasks.push(tokio::spawn(forward_tap(tap, name, tx, taps_end.clone())));
-                continue;
-            }
-            over_dds.insert(topic.to_owned());
-            let dds_topic = participant.create_topic(
-                writer.topic.clone(),
-                writer.dds_type_name.clone(),
-                &QosPolicies::from(&offered),
-                TopicKind::NoKey,
-            )?;
-            let mut reader_qos = offered.clone();
-            reader_qos.history = History::KeepLast { depth: 1000 };
-            let reader = subscriber
-                .create_simple_datareader_no_key::<RawCdr, RawAdapter>(
-                    &dds_topic,
-                    Some(QosPolicies::from(&reader_qos)),
-                )
-                .with_context(|| format!("cannot subscribe to {topic}"))?;
-            dds_tasks.push(tokio::spawn(async move {
-                let mut stream = std::pin::pin!(reader.as_async_stream());
-                while let Some(sample) = stream.next().await {
-                    let Ok(change) = sample else { continue };
-                    // What this process's writers send is taken from their taps.
-                    if in_process::is_local(change.writer_guid()) {
-                        continue;
-                    }
-                    let log_time = now_nanos();
-                    let publish_time = change
-                        .source_timestamp()
-                        .map(timestamp_nanos)
-                        .unwrap_or(log_time);
-                    let message = ToWriter::Message {
-                        topic: name.clone(),
-                        log_time,
-                        publish_time,
-                        data: Arc::new(change.into_value().0),
-                    };
-                    if tx.send(message).is_err() {
-                        break;
-                    }
                 }
-            }));
+            };
+            if !self.add_topic(&writer, &mut recorded, &log) {
+                break;
+            }
+            let topic = filter.wants(&writer).expect("a tapped writer").to_owned();
+            tap_tasks.push(tokio::spawn(forward_tap(
+                tap,
+                topic,
+                self.tx.clone(),
+                taps_end.clone(),
+            )));
         }
-    }
-    for task in &dds_tasks {
-        task.abort();
-    }
-    taps_end.trigger();
-    for task in tap_tasks {
-        if let Ok((topic, dropped @ 1..)) = task.await {
-            log(format!("{dropped} messages of {topic} were dropped in this process: the bag writer fell behind"));
+        for task in &dds_tasks {
+            task.abort();
         }
+        taps_end.trigger();
+        for task in tap_tasks {
+            if let Ok((topic, dropped @ 1..)) = task.await {
+                log(format!("{dropped} messages of {topic} were dropped in this process: the bag writer fell behind"));
+            }
+        }
+        drop(self.tx);
+        for task in dds_tasks {
+            let _ = task.await;
+        }
+        self.writer
+            .join()
+            .map_err(|_| anyhow::anyhow!("the bag writer thread panicked"))?
     }
-    drop(tx);
-    for task in dds_tasks {
-        let _ = task.await;
+
+    /// Adds the writer's topic to the bag the first time one of its writers is heard; false
+    /// once the bag writer has stopped.
+    fn add_topic(
+        &self,
+        writer: &WriterInfo,
+        recorded: &mut BTreeSet<String>,
+        log: &impl Fn(String),
+    ) -> bool {
+        let (Some(topic), Some(type_name)) = (
+            ros_topic(writer),
+            a2v_msgs::ros_type_name(&writer.dds_type_name),
+        ) else {
+            return true;
+        };
+        if !recorded.insert(topic.to_owned()) {
+            return true;
+        }
+        let offered = offered_profile(&writer.offered);
+        if a2v_msgs::definition::full_definition(&type_name).is_none() {
+            log(format!(
+                "no message definition for {type_name}: {topic} is recorded with an empty schema"
+            ));
+        }
+        log(format!(
+            "recording {topic} ({type_name}, {})",
+            describe(&offered)
+        ));
+        self.tx
+            .send(ToWriter::Topic {
+                name: topic.to_owned(),
+                type_name,
+                qos: QosYaml::from(&offered),
+            })
+            .is_ok()
     }
+}
+
+/// The ROS topic name of a writer's DDS topic (`rt/...`), if it is a ROS topic.
+fn ros_topic(writer: &WriterInfo) -> Option<&str> {
     writer
-        .join()
-        .map_err(|_| anyhow::anyhow!("the bag writer thread panicked"))?
+        .topic
+        .strip_prefix("rt")
+        .filter(|t| t.starts_with('/'))
+}
+
+/// Which writers a recording wants: ROS topics of known types, those named or all.
+#[derive(Clone)]
+struct TopicFilter {
+    /// None: every topic.
+    named: Option<BTreeSet<String>>,
+}
+
+impl TopicFilter {
+    fn new(options: &RecordOptions) -> Self {
+        let named = options
+            .topics
+            .iter()
+            .map(|t| a2v_graph::args::resolve_name(t, "/", "recorder"))
+            .collect::<BTreeSet<_>>();
+        TopicFilter {
+            named: (!options.topics.is_empty() || !options.all).then_some(named),
+        }
+    }
+
+    /// The writer's ROS topic, if it is to be recorded.
+    fn wants<'w>(&self, writer: &'w WriterInfo) -> Option<&'w str> {
+        let topic = ros_topic(writer)?;
+        a2v_msgs::ros_type_name(&writer.dds_type_name)?;
+        match &self.named {
+            Some(named) if !named.contains(topic) => None,
+            _ => Some(topic),
+        }
+    }
+}
+
+/// A DDS reader of a writer's topic, with the QoS it offers (reliable and latched included).
+fn subscribe(
+    participant: &rustdds::DomainParticipant,
+    subscriber: &rustdds::Subscriber,
+    writer: &WriterInfo,
+    topic: &str,
+) -> Result<rustdds::no_key::SimpleDataReader<RawCdr, RawAdapter>> {
+    let offered = offered_profile(&writer.offered);
+    let dds_topic = participant.create_topic(
+        writer.topic.clone(),
+        writer.dds_type_name.clone(),
+        &QosPolicies::from(&offered),
+        TopicKind::NoKey,
+    )?;
+    let mut reader_qos = offered;
+    reader_qos.history = History::KeepLast { depth: 1000 };
+    subscriber
+        .create_simple_datareader_no_key::<RawCdr, RawAdapter>(
+            &dds_topic,
+            Some(QosPolicies::from(&reader_qos)),
+        )
+        .with_context(|| format!("cannot subscribe to {topic}"))
+}
+
+/// Sends what a DDS reader hears from other processes to the bag writer.
+async fn forward_dds(
+    reader: rustdds::no_key::SimpleDataReader<RawCdr, RawAdapter>,
+    topic: String,
+    tx: SyncSender<ToWriter>,
+) {
+    let mut stream = std::pin::pin!(reader.as_async_stream());
+    while let Some(sample) = stream.next().await {
+        let Ok(change) = sample else { continue };
+        // What this process's writers send is taken from their taps.
+        if in_process::is_local(change.writer_guid()) {
+            continue;
+        }
+        let log_time = now_nanos();
+        let publish_time = change
+            .source_timestamp()
+            .map(timestamp_nanos)
+            .unwrap_or(log_time);
+        let message = ToWriter::Message {
+            topic: topic.clone(),
+            log_time,
+            publish_time,
+            data: Arc::new(change.into_value().0),
+        };
+        if tx.send(message).is_err() {
+            break;
+        }
+    }
 }
 
 /// Sends a tapped writer's samples to the bag writer until `end`, then those already published;

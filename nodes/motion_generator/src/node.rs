@@ -2,9 +2,10 @@
 //! joint_states, /tf and /tf_static at the clip's frame rate, announces each clip on clip_info
 //! (latched), and takes `action2video_msgs/ActionCommand` on a2v/command.
 
+use std::collections::VecDeque;
 use std::time::Duration;
 
-use a2v_graph::{qos, Node, ParamSpec, Publisher};
+use a2v_graph::{qos, Active, Config as _, Node, Publisher};
 use a2v_kinematics::urdf;
 use a2v_msgs::action2video_msgs::{ActionCommand, MotionClipInfo};
 use a2v_msgs::builtin_interfaces::Time;
@@ -19,24 +20,46 @@ use crate::ros::{self, Frames};
 use crate::shipped::Catalogue;
 use crate::stream::{Change, ClipSpec, Frame, MotionStream};
 
-pub fn params() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::new("action", "walk", "action to stream: one of the model's actions (`a2v generate --list` names the built-in ones; `model/action` picks a model's), a comma-separated list plays them in turn, each clip blending into the next"),
-        ParamSpec::new("seed", 0i64, "random seed of the first clip; looping clips take the next seeds"),
-        ParamSpec::new("length", 60i64, "frames per clip"),
-        ParamSpec::new("loop", true, "start a new clip (next seed) when one ends, from where it ended; false: the node ends after the last clip"),
-        ParamSpec::new("rate", 20.0, "frames per second (the training data's rate is 20)"),
-        ParamSpec::new("bone_scale", 1.0, "multiplies every bone length (body scale)"),
-        ParamSpec::new("model", "", "checkpoint folder of `a2v train`; empty uses the GLMI-Ms built into this binary (motion capture first, then the procedural set)"),
-        ParamSpec::new("frame_prefix", "", "prefix of every tf frame of the skeleton, as robot_state_publisher's frame_prefix"),
-        ParamSpec::new("world_frame", "world", "fixed frame the skeleton's root moves in"),
-        ParamSpec::new("origin_x", 0.0, "x (m) in world_frame where the motion starts, to stand several skeletons side by side"),
-        ParamSpec::new("origin_y", 0.0, "y (m) in world_frame where the motion starts"),
-        ParamSpec::new("pace", "", "a sensor_msgs/CameraInfo topic stamped per frame downstream (a renderer's camera_info): each frame waits for the last one's, so that a slower graph loses none; stamps stay on the rate's grid. Empty: real time"),
-        ParamSpec::new("pace_window", 1i64, "with pace: frames in flight downstream; 1 waits for each frame's message before sending the next, 2 sends the next as soon as the one before this one is back (the next is deformed while this one renders; the renderer must then draw every mesh)"),
-        ParamSpec::new("joint_subscribers", 0i64, "readers of joint_states to wait for (up to 30 s) before the first frame (the avatar, a recorder), so that they miss none"),
-        ParamSpec::new("linger", 1.0, "seconds to stay after the last clip (loop false), so that what is downstream finishes"),
-    ]
+a2v_graph::node_config! {
+    pub struct Config {
+        /// Action to stream: one of the model's actions (`a2v generate --list` names the
+        /// built-in ones; `model/action` picks a model's); a comma-separated list plays them in
+        /// turn, each clip blending into the next.
+        action: String = "walk",
+        /// Random seed of the first clip; looping clips take the next seeds.
+        seed: usize = 0,
+        /// Frames per clip.
+        length: usize = 60, range(1, 100_000),
+        /// Start a new clip (next seed) when one ends, from where it ended; false: the node
+        /// ends after the last clip.
+        looped("loop"): bool = true,
+        /// Frames per second (the training data's rate is 20).
+        rate: f64 = 20.0, range(0.1, 1000.0),
+        /// Multiplies every bone length (body scale).
+        bone_scale: f64 = 1.0, range(0.1, 10.0),
+        /// Checkpoint folder of `a2v train`; empty uses the GLMI-Ms built into this binary
+        /// (motion capture first, then the procedural set).
+        model: String = "",
+        /// Prefix of every tf frame of the skeleton, as robot_state_publisher's frame_prefix.
+        frame_prefix: String = "",
+        /// Fixed frame the skeleton's root moves in.
+        world_frame: String = "world",
+        /// x (m) in world_frame where the motion starts, to stand several skeletons side by side.
+        origin_x: f64 = 0.0, range(-1e6, 1e6),
+        /// y (m) in world_frame where the motion starts.
+        origin_y: f64 = 0.0, range(-1e6, 1e6),
+        /// A sensor_msgs/CameraInfo topic stamped per frame downstream (a renderer's
+        /// camera_info): each frame waits for the last one's, so that a slower graph loses
+        /// none; stamps stay on the rate's grid. Empty: real time.
+        pace: String = "",
+        /// With pace: frames in flight downstream; 1 waits for each frame's message before
+        /// sending the next, 2 sends the next as soon as the one before this one is back (the
+        /// next is deformed while this one renders; the renderer must then draw every mesh).
+        pace_window: usize = 1, range(1, 16),
+        /// Seconds to stay after the last clip (loop false), so that what is downstream
+        /// finishes.
+        linger: f64 = 1.0, range(0.0, 3600.0),
+    }
 }
 
 struct Outputs {
@@ -47,25 +70,15 @@ struct Outputs {
     clip_info: Publisher<MotionClipInfo>,
 }
 
-pub async fn run(mut node: Node) -> Result<()> {
-    let p = node.params().clone();
-    let catalogue = match p.str("model") {
+/// Loads the models, checks the actions, and makes the node's topics.
+pub async fn configure(mut node: Node) -> Result<Active> {
+    let config = Config::read(node.params());
+    let catalogue = match config.model.as_str() {
         "" => Catalogue::shipped()?,
         path => Catalogue::folder(std::path::Path::new(path))?,
     };
-    let rate = p.f64("rate");
-    anyhow::ensure!(
-        rate.is_finite() && rate > 0.0 && rate <= 1000.0,
-        "rate {rate} must be in (0, 1000] frames per second"
-    );
-    let positive = |name: &str| {
-        usize::try_from(p.i64(name))
-            .ok()
-            .filter(|&v| v > 0)
-            .with_context(|| format!("{name} must be positive, not {}", p.i64(name)))
-    };
-    let mut plan: std::collections::VecDeque<String> = p
-        .str("action")
+    let mut plan: VecDeque<String> = config
+        .action
         .split(',')
         .map(|a| a.trim().to_owned())
         .filter(|a| !a.is_empty())
@@ -73,25 +86,18 @@ pub async fn run(mut node: Node) -> Result<()> {
     for action in &plan {
         catalogue
             .resolve(action)
-            .with_context(|| format!("action list {:?}", p.str("action")))?;
+            .with_context(|| format!("action list {:?}", config.action))?;
     }
     let first = plan
         .pop_front()
         .context("the action parameter names no action")?;
     let spec = ClipSpec {
         action: first,
-        seed: p.i64("seed") as u64,
-        length: positive("length")?,
-        bone_scale: p.f64("bone_scale"),
+        seed: config.seed as u64,
+        length: config.length,
+        bone_scale: config.bone_scale,
     };
-    let mut stream = MotionStream::new(catalogue, spec, p.bool("loop") && plan.is_empty())?;
-    let origin = nalgebra::Vector3::new(p.f64("origin_x"), p.f64("origin_y"), 0.0);
-    let mut frames = Frames {
-        prefix: p.str("frame_prefix").to_owned(),
-        world: p.str("world_frame").to_owned(),
-        origin,
-    };
-    let mut ground = ros::Ground::default();
+    let stream = MotionStream::new(catalogue, spec, config.looped && plan.is_empty())?;
     let out = Outputs {
         description: node.publisher("robot_description", qos::latched())?,
         joints: node.publisher("joint_states", qos::reliable())?,
@@ -100,90 +106,173 @@ pub async fn run(mut node: Node) -> Result<()> {
         clip_info: node.publisher("clip_info", qos::latched())?,
     };
     let commands = node.subscription::<ActionCommand>("a2v/command", qos::reliable())?;
-    let mut commands = std::pin::pin!(commands.async_stream());
-    let mut pace = match p.str("pace") {
+    let pace = match config.pace.as_str() {
         "" => None,
         topic => Some(Pace::new(&mut node, topic)?),
     };
-    node.wait_for_subscribers(
-        &out.joints,
-        usize::try_from(p.i64("joint_subscribers")).unwrap_or(0),
-        Duration::from_secs(30),
-    )
-    .await;
-    let window = usize::try_from(p.i64("pace_window"))
-        .ok()
-        .filter(|w| (1..=16).contains(w))
-        .context("pace_window must be 1..16 frames")?;
-    // Stamps sent and not yet heard back from pace, oldest first.
-    let mut in_flight = std::collections::VecDeque::new();
-    let looped = p.bool("loop");
-    node.info(format!(
-        "streaming '{}' at {rate} Hz; valid actions: {}",
-        stream.clip().spec.action,
-        stream.catalogue().action_names().join(", ")
-    ));
+    let frames = Frames {
+        prefix: config.frame_prefix.clone(),
+        world: config.world_frame.clone(),
+        origin: nalgebra::Vector3::new(config.origin_x, config.origin_y, 0.0),
+    };
+    let generator = Generator {
+        stream,
+        plan,
+        out,
+        pace,
+        frames,
+        ground: ros::Ground::default(),
+        body: None,
+        in_flight: VecDeque::new(),
+        config,
+    };
+    Ok(Box::pin(generator.run(node, commands)))
+}
 
-    let period = Duration::from_secs_f64(1.0 / rate);
-    let mut ticks = interval(period);
-    ticks.set_missed_tick_behavior(MissedTickBehavior::Skip);
-    let (start, start_stamp) = (tokio::time::Instant::now(), node.now());
-    let mut body: Option<Vec<f64>> = None;
-    let mut sent = 0i64;
-    let shutdown = node.shutdown().clone();
-    loop {
-        tokio::select! {
-            _ = shutdown.requested() => break,
-            command = commands.next() => match command {
-                Some(Ok((command, _))) => match to_change(&command).and_then(|change| stream.change(change).cloned()) {
-                    Ok(clip) => node.info(format!("{} '{}' (clip {})", if clip.is_transition { "switching to" } else { "starting" }, clip.spec.action, clip.id)),
-                    Err(refusal) => node.error(format!("refused command: {refusal}; still streaming '{}'", stream.clip().spec.action)),
+/// The node once configured: the stream and what it has sent.
+struct Generator {
+    config: Config,
+    stream: MotionStream,
+    /// The actions still to play, in turn.
+    plan: VecDeque<String>,
+    out: Outputs,
+    pace: Option<Pace>,
+    frames: Frames,
+    ground: ros::Ground,
+    /// The bone lengths last sent as robot_description.
+    body: Option<Vec<f64>>,
+    /// With pace: stamps sent and not yet heard back, oldest first.
+    in_flight: VecDeque<Time>,
+}
+
+impl Generator {
+    async fn run(
+        mut self,
+        node: Node,
+        commands: a2v_graph::Subscription<ActionCommand>,
+    ) -> Result<()> {
+        let mut commands = std::pin::pin!(commands.async_stream());
+        node.info(format!(
+            "streaming '{}' at {} Hz; valid actions: {}",
+            self.stream.clip().spec.action,
+            self.config.rate,
+            self.stream.catalogue().action_names().join(", ")
+        ));
+        let period = Duration::from_secs_f64(1.0 / self.config.rate);
+        let mut ticks = interval(period);
+        ticks.set_missed_tick_behavior(MissedTickBehavior::Skip);
+        let (start, start_stamp) = (tokio::time::Instant::now(), node.now());
+        let mut sent = 0i64;
+        let shutdown = node.shutdown().clone();
+        loop {
+            tokio::select! {
+                _ = shutdown.requested() => break,
+                command = commands.next() => match command {
+                    Some(Ok((command, _))) => self.obey(&node, &command),
+                    Some(Err(e)) => node.warn(format!("dropped an unreadable command: {e:?}")),
+                    None => {}
                 },
-                Some(Err(e)) => node.warn(format!("dropped an unreadable command: {e:?}")),
-                None => {}
-            },
-            tick = ticks.tick() => {
-                // Stamps sit on the frame grid, so every message of a frame shares one stamp.
-                let n = if pace.is_some() { sent } else { ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64 };
-                sent += 1;
-                let stamp = Time::from_nanos(start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64);
-                if stream.clip_finished() {
-                    if let Some(action) = plan.pop_front() {
-                        if plan.is_empty() && looped {
-                            stream.set_looped(true);
-                        }
-                        let clip = stream.change(Change::Switch { action, length: None })?;
-                        node.info(format!("switching to '{}' (clip {})", clip.spec.action, clip.id));
-                    }
-                }
-                let Some(frame) = stream.next_frame() else {
-                    if !looped {
-                        node.info(format!("the clips have ended; stopping in {} s", p.f64("linger")));
-                        tokio::select! { _ = tokio::time::sleep(Duration::from_secs_f64(p.f64("linger").max(0.0))) => {}, _ = shutdown.requested() => {} }
+                tick = ticks.tick() => {
+                    // Stamps sit on the frame grid, so every message of a frame shares one stamp.
+                    let n = if self.pace.is_some() {
+                        sent
+                    } else {
+                        ((tick - start).as_secs_f64() / period.as_secs_f64()).round() as i64
+                    };
+                    sent += 1;
+                    let stamp = Time::from_nanos(
+                        start_stamp.as_nanos() + (n as f64 * period.as_secs_f64() * 1e9) as i64,
+                    );
+                    if !self.send_frame(&node, &stamp, period).await? {
                         break;
                     }
-                    continue;
-                };
-                // On the ground, so the skeleton walks on RViz's grid and bodies posed from it too.
-                frames.origin.z = ground.place(stream.skeleton(), &frame, period.as_secs_f64());
-                let (messages, new_body) = frame_messages(&stream, &frame, &frames, body.as_deref(), rate, &stamp);
-                out.send(messages).await?;
-                body = new_body.or(body);
-                if let Some(pace) = pace.as_mut() {
-                    in_flight.push_back(stamp.clone());
-                    if in_flight.len() == window {
-                        let oldest = in_flight.pop_front().expect("a frame in flight");
-                        if !pace.wait_for(&oldest, &shutdown).await {
-                            node.warn(format!("no {} stamped {}.{:09} within {:?}; going on", pace.topic, oldest.sec, oldest.nanosec, pace.timeout));
-                        }
+                    if self.pace.is_some() {
+                        // The next frame right away: the grid's stamps, not the wall clock.
+                        ticks.reset_immediately();
                     }
-                    // The next frame right away: the grid's stamps, not the wall clock.
-                    ticks.reset_immediately();
                 }
             }
         }
+        Ok(())
     }
-    Ok(())
+
+    fn obey(&mut self, node: &Node, command: &ActionCommand) {
+        match to_change(command).and_then(|change| self.stream.change(change).cloned()) {
+            Ok(clip) => node.info(format!(
+                "{} '{}' (clip {})",
+                if clip.is_transition {
+                    "switching to"
+                } else {
+                    "starting"
+                },
+                clip.spec.action,
+                clip.id
+            )),
+            Err(refusal) => node.error(format!(
+                "refused command: {refusal}; still streaming '{}'",
+                self.stream.clip().spec.action
+            )),
+        }
+    }
+
+    /// Sends the next frame stamped `stamp` (with pace, once the frame `pace_window` before it
+    /// is back); false once the clips have ended and the node is to stop.
+    async fn send_frame(&mut self, node: &Node, stamp: &Time, period: Duration) -> Result<bool> {
+        if self.stream.clip_finished() {
+            if let Some(action) = self.plan.pop_front() {
+                if self.plan.is_empty() && self.config.looped {
+                    self.stream.set_looped(true);
+                }
+                let clip = self.stream.change(Change::Switch {
+                    action,
+                    length: None,
+                })?;
+                node.info(format!(
+                    "switching to '{}' (clip {})",
+                    clip.spec.action, clip.id
+                ));
+            }
+        }
+        let Some(frame) = self.stream.next_frame() else {
+            if self.config.looped {
+                return Ok(true);
+            }
+            let linger = self.config.linger;
+            node.info(format!("the clips have ended; stopping in {linger} s"));
+            tokio::select! {
+                _ = tokio::time::sleep(Duration::from_secs_f64(linger)) => {},
+                _ = node.shutdown().requested() => {},
+            }
+            return Ok(false);
+        };
+        // On the ground, so the skeleton walks on RViz's grid and bodies posed from it too.
+        self.frames.origin.z =
+            self.ground
+                .place(self.stream.skeleton(), &frame, period.as_secs_f64());
+        let (messages, new_body) = frame_messages(
+            &self.stream,
+            &frame,
+            &self.frames,
+            self.body.as_deref(),
+            self.config.rate,
+            stamp,
+        );
+        self.out.send(messages).await?;
+        self.body = new_body.or(self.body.take());
+        if let Some(pace) = self.pace.as_mut() {
+            self.in_flight.push_back(stamp.clone());
+            if self.in_flight.len() == self.config.pace_window {
+                let oldest = self.in_flight.pop_front().expect("a frame in flight");
+                if !pace.wait_for(&oldest, node.shutdown()).await {
+                    node.warn(format!(
+                        "no {} stamped {}.{:09} within {:?}; going on",
+                        pace.topic, oldest.sec, oldest.nanosec, pace.timeout
+                    ));
+                }
+            }
+        }
+        Ok(true)
+    }
 }
 
 /// Offline pacing: frame by frame, as fast as the slowest node downstream.

@@ -33,6 +33,15 @@ fn text(data: impl ToString) -> std_msgs::String {
     }
 }
 
+/// The tap of a recorder that wants the writer `guid` alone.
+async fn tap(guid: GUID) -> Tap {
+    let mut feed = tap_writers(120, move |w| w.guid == guid);
+    tokio::time::timeout(Duration::from_secs(1), feed.next())
+        .await
+        .expect("the writer is tapped")
+        .1
+}
+
 fn read(sample: Sample) -> String {
     a2v_msgs::from_cdr::<std_msgs::String>(&sample.cdr)
         .unwrap()
@@ -53,7 +62,7 @@ async fn a_tap_gets_what_is_published_after_it_in_order_and_counts_as_a_subscrib
         .await
         .unwrap();
 
-    let tap = tap(guid).unwrap();
+    let tap = tap(guid).await;
     assert_eq!(publisher.subscription_count(), 1);
     for i in 0..DEPTH + 3 {
         publisher.async_publish(text(i)).await.unwrap();
@@ -73,9 +82,49 @@ async fn a_tap_gets_what_is_published_after_it_in_order_and_counts_as_a_subscrib
     );
     drop(publisher);
     assert!(
-        !is_local(guid) && super::tap(guid).is_none(),
+        !is_local(guid),
         "a dropped writer is no longer this process's"
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_recorder_taps_the_writers_it_wants_as_they_are_created() {
+    async fn next(feed: &mut TapFeed) -> Option<(WriterInfo, Tap)> {
+        tokio::time::timeout(Duration::from_millis(300), feed.next())
+            .await
+            .ok()
+    }
+    let mut node = node("late_talker");
+    let early = node
+        .publisher::<std_msgs::String>("/in_process/early", qos::reliable())
+        .unwrap();
+    let mut feed = tap_writers(120, |w| {
+        w.topic.starts_with("rt/in_process/early") || w.topic == "rt/in_process/late"
+    });
+    let (writer, early_tap) = next(&mut feed).await.expect("a live writer is tapped");
+    assert_eq!(writer.guid, early.guid());
+    node.publisher::<std_msgs::String>("/in_process/unwanted", qos::reliable())
+        .unwrap();
+    node_on(121, "late_elsewhere")
+        .publisher::<std_msgs::String>("/in_process/late", qos::reliable())
+        .unwrap();
+    let late = node
+        .publisher::<std_msgs::String>("/in_process/late", qos::reliable())
+        .unwrap();
+    late.async_publish(text("first")).await.unwrap();
+    let (writer, late_tap) = next(&mut feed).await.expect("a new writer is tapped");
+    assert_eq!(
+        writer.guid,
+        late.guid(),
+        "not the unwanted one, nor another domain's"
+    );
+    assert_eq!(
+        read(late_tap.try_recv().unwrap()),
+        "first",
+        "from its first message"
+    );
+    assert!(next(&mut feed).await.is_none());
+    drop((early_tap, late_tap));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -88,7 +137,7 @@ async fn a_latched_writer_hands_a_new_tap_its_history_first() {
     for word in ["a", "b", "c"] {
         publisher.async_publish(text(word)).await.unwrap();
     }
-    let tap = tap(publisher.guid()).unwrap();
+    let tap = tap(publisher.guid()).await;
     publisher.async_publish(text("d")).await.unwrap();
     let got: Vec<String> = std::iter::from_fn(|| tap.try_recv()).map(read).collect();
     assert_eq!(got, ["b", "c", "d"]);

@@ -1,6 +1,8 @@
 //! The launcher's tests: YAML launch files, arguments, includes, errors that name the place.
 
 use super::*;
+use crate::launcher::{check_params, to_ros_args, NodeKind};
+use crate::params::ParamSpec;
 use crate::ParameterValue as P;
 use std::path::PathBuf;
 
@@ -94,7 +96,7 @@ fn a_bad_parameter_stops_the_launch_before_any_node_starts() {
         exec: "recorder",
         description: "",
         params: recorder_params,
-        run: |_| Box::pin(async { panic!("checking starts no node") }),
+        configure: |_| Box::pin(async { panic!("checking configures no node") }),
     }];
     let dir = tmp("params");
     let good = write(&dir, "good.launch.yaml", "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    param:\n    - {name: output, value: b}\n");

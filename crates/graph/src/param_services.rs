@@ -1,0 +1,359 @@
+//! A node's six parameter services, as rclcpp serves them, describing each parameter with its
+//! description, type, range and choices for `ros2 param describe`. ros2-client's own services
+//! describe every parameter as "(description missing, not implemented)" and report a set as
+//! done that the node never sees, so they are turned off and these serve instead. A node reads
+//! its parameters once, when it is configured: they are read only here, and a set is refused
+//! with the reason, as rclcpp refuses a read-only parameter.
+
+use std::sync::Arc;
+
+use anyhow::Result;
+use futures::future::join;
+use ros2_client::parameters::raw;
+use ros2_client::qos::History;
+use ros2_client::rcl_interfaces::*;
+use ros2_client::{Message, Name, QosProfile, Server, ServiceMapping, ServiceTypeName};
+
+use crate::params::{ParamSpec, ParameterValue, Params, Range};
+
+/// What the services answer from: the declarations and the values the node started with.
+struct Table {
+    specs: Vec<ParamSpec>,
+    params: Params,
+}
+
+impl Table {
+    fn value(&self, name: &str) -> raw::ParameterValue {
+        self.params
+            .get(name)
+            .cloned()
+            .unwrap_or(ParameterValue::NotSet)
+            .into()
+    }
+
+    fn list(&self, request: ListParametersRequest) -> ListParametersResponse {
+        // No name holds a '.', so every one is at depth 1 and a prefix can only be whole.
+        let names = self
+            .specs
+            .iter()
+            .map(|s| s.name.to_owned())
+            .filter(|n| request.prefixes.is_empty() || request.prefixes.contains(n))
+            .collect();
+        ListParametersResponse {
+            result: ListParametersResult {
+                names,
+                prefixes: vec![],
+            },
+        }
+    }
+
+    fn describe(&self, name: &str) -> raw::ParameterDescriptor {
+        let Some(spec) = self.specs.iter().find(|s| s.name == name) else {
+            return raw::ParameterDescriptor {
+                name: name.to_owned(),
+                r#type: raw::ParameterType::NOT_SET,
+                description: "not a parameter of this node".to_owned(),
+                additional_constraints: String::new(),
+                read_only: true,
+                dynamic_typing: false,
+                floating_point_range: vec![],
+                integer_range: vec![],
+            };
+        };
+        let (integer_range, floating_point_range) = match spec.range {
+            Some(Range::Integer(from_value, to_value)) => (
+                vec![raw::IntegerRange {
+                    from_value,
+                    to_value,
+                    step: 0,
+                }],
+                vec![],
+            ),
+            Some(Range::Double(from_value, to_value)) => (
+                vec![],
+                vec![raw::FloatingPointRange {
+                    from_value,
+                    to_value,
+                    step: 0.0,
+                }],
+            ),
+            None => (vec![], vec![]),
+        };
+        let additional_constraints = match (spec.range, spec.constraints()) {
+            (None, choices) if !choices.is_empty() => format!("one of: {choices}"),
+            _ => String::new(),
+        };
+        raw::ParameterDescriptor {
+            name: name.to_owned(),
+            r#type: self.value(name).ptype,
+            description: spec.description().to_owned(),
+            additional_constraints,
+            read_only: true,
+            dynamic_typing: false,
+            floating_point_range,
+            integer_range,
+        }
+    }
+
+    fn refuse(&self, parameter: &raw::Parameter) -> raw::SetParametersResult {
+        let name = &parameter.name;
+        let reason = if self.specs.iter().any(|s| s.name == name.as_str()) {
+            format!("parameter '{name}' is read only: the node reads its parameters once, when it is configured; set it at start-up (--ros-args -p {name}:=VALUE, or in a params file)")
+        } else {
+            format!("parameter '{name}' is not declared by this node")
+        };
+        raw::SetParametersResult {
+            successful: false,
+            reason,
+        }
+    }
+}
+
+/// Serves `node`'s parameter services until the returned task is aborted.
+pub(crate) fn serve(
+    node: &mut ros2_client::Node,
+    fqn: &str,
+    specs: Vec<ParamSpec>,
+    params: Params,
+) -> Result<tokio::task::JoinHandle<()>> {
+    let list = server(node, fqn, "list_parameters", "ListParameters")?;
+    let get = server(node, fqn, "get_parameters", "GetParameters")?;
+    let types = server(node, fqn, "get_parameter_types", "GetParameterTypes")?;
+    let describe = server(node, fqn, "describe_parameters", "DescribeParameters")?;
+    let set = server(node, fqn, "set_parameters", "SetParameters")?;
+    let set_atomically = server(
+        node,
+        fqn,
+        "set_parameters_atomically",
+        "SetParametersAtomically",
+    )?;
+    let table = Arc::new(Table { specs, params });
+    let [t1, t2, t3, t4, t5, t6] = [(); 6].map(|()| table.clone());
+    Ok(tokio::spawn(async move {
+        let reads = join(
+            join(
+                answer(list, move |r: ListParametersRequest| t1.list(r)),
+                answer(get, move |r: GetParametersRequest| GetParametersResponse {
+                    values: r.names.iter().map(|n| t2.value(n)).collect(),
+                }),
+            ),
+            join(
+                answer(types, move |r: GetParameterTypesRequest| {
+                    GetParameterTypesResponse {
+                        values: r.names.iter().map(|n| t3.value(n).ptype).collect(),
+                    }
+                }),
+                answer(describe, move |r: DescribeParametersRequest| {
+                    DescribeParametersResponse {
+                        values: r.names.iter().map(|n| t4.describe(n)).collect(),
+                    }
+                }),
+            ),
+        );
+        let sets = join(
+            answer(set, move |r: SetParametersRequest| SetParametersResponse {
+                results: r.parameter.iter().map(|p| t5.refuse(p)).collect(),
+            }),
+            answer(set_atomically, move |r: SetParametersRequest| {
+                let refused = r.parameter.first().map(|p| t6.refuse(p));
+                SetParametersAtomicallyResponse {
+                    result: refused.unwrap_or(raw::SetParametersResult {
+                        successful: true,
+                        reason: String::new(),
+                    }),
+                }
+            }),
+        );
+        join(reads, sets).await;
+    }))
+}
+
+fn server<Req, Resp>(
+    node: &mut ros2_client::Node,
+    fqn: &str,
+    service: &str,
+    type_name: &str,
+) -> Result<Server<Req, Resp>>
+where
+    Req: Message + Clone + 'static,
+    Resp: Message + 'static,
+{
+    let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
+    let name = Name::new(fqn, service)
+        .map_err(|e| anyhow::anyhow!("service name {fqn}/{service}: {e:?}"))?;
+    node.create_server(
+        ServiceMapping::Enhanced,
+        &name,
+        &ServiceTypeName::new("rcl_interfaces", type_name),
+        qos.clone(),
+        qos,
+    )
+    .map_err(|e| anyhow::anyhow!("cannot serve {fqn}/{service}: {e:?}"))
+}
+
+/// Answers each request to `server` with `respond`'s response, for as long as it runs.
+async fn answer<Req, Resp>(server: Server<Req, Resp>, respond: impl Fn(Req) -> Resp)
+where
+    Req: Message + Clone + 'static,
+    Resp: Message + 'static,
+{
+    loop {
+        match server.async_receive_request().await {
+            Ok((id, request)) => {
+                if let Err(e) = server.async_send_response(id, respond(request)).await {
+                    log::warn!("a parameter service could not respond: {e:?}");
+                }
+            }
+            Err(e) => log::warn!("a parameter service dropped an unreadable request: {e:?}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use ros2_client::{Client, NodeName, NodeOptions};
+
+    use super::*;
+    use crate::config::Config as _;
+    use crate::{Discovery, DiscoveryRange, Node, NodeArgs, ParameterValue as P, Shutdown};
+
+    crate::node_config! {
+        // Only its declarations are served here; the config tests read it.
+        #[allow(dead_code)]
+        struct Example {
+            /// Frames per
+            /// second.
+            rate: f64 = 20.0, range(0.5, 100.0),
+            /// Video format.
+            video: String = "auto", choices("mp4", "gif", "auto"),
+        }
+    }
+
+    fn context() -> ros2_client::Context {
+        crate::context(&Discovery {
+            domain_id: 122,
+            range: DiscoveryRange::Localhost,
+            static_peers: vec![],
+            receive_buffer: 1 << 20,
+        })
+        .unwrap()
+    }
+
+    /// Calls the service `name` of /described as another ROS 2 node does, with ros2-client's
+    /// own service client.
+    async fn call<Req, Resp>(
+        asker: &mut ros2_client::Node,
+        name: &str,
+        type_name: &str,
+        request: Req,
+    ) -> Resp
+    where
+        Req: Message + Clone + 'static,
+        Resp: Message + 'static,
+    {
+        let qos = QosProfile::publisher_default();
+        let client: Client<Req, Resp> = asker
+            .create_client(
+                ServiceMapping::Enhanced,
+                &Name::new("/described", name).unwrap(),
+                &ServiceTypeName::new("rcl_interfaces", type_name),
+                qos.clone(),
+                qos,
+            )
+            .unwrap();
+        tokio::time::timeout(Duration::from_secs(20), async {
+            client.wait_for_service(asker).await;
+            client.async_call_service(request).await.unwrap()
+        })
+        .await
+        .expect("the service answers")
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_peer_is_told_each_parameter_with_its_description_and_range_and_no_set_takes() {
+        let args = NodeArgs {
+            params: vec![("rate".into(), P::Double(30.0))],
+            ..NodeArgs::default()
+        };
+        let _node = Node::new(
+            &context(),
+            "described",
+            &Example::declare(),
+            &args,
+            Shutdown::new(),
+        )
+        .unwrap();
+        let mut asker = context()
+            .new_node(NodeName::new("/", "asker").unwrap(), NodeOptions::new())
+            .unwrap();
+        let spinner = asker.spinner().unwrap();
+        tokio::spawn(spinner.spin());
+
+        let listed: ListParametersResponse = call(
+            &mut asker,
+            "list_parameters",
+            "ListParameters",
+            ListParametersRequest {
+                prefixes: vec![],
+                depth: 0,
+            },
+        )
+        .await;
+        assert_eq!(listed.result.names, ["rate", "video"]);
+        let got: GetParametersResponse = call(
+            &mut asker,
+            "get_parameters",
+            "GetParameters",
+            GetParametersRequest {
+                names: vec!["rate".into(), "speed".into()],
+            },
+        )
+        .await;
+        assert_eq!(
+            got.values[0].double_value, 30.0,
+            "the value it started with"
+        );
+        assert_eq!(got.values[1].ptype, raw::ParameterType::NOT_SET);
+        let described: DescribeParametersResponse = call(
+            &mut asker,
+            "describe_parameters",
+            "DescribeParameters",
+            DescribeParametersRequest {
+                names: vec!["rate".into(), "video".into()],
+            },
+        )
+        .await;
+        let (rate, video) = (&described.values[0], &described.values[1]);
+        assert_eq!(rate.description, "Frames per second.");
+        assert_eq!(rate.r#type, raw::ParameterType::DOUBLE);
+        assert_eq!(
+            (
+                rate.floating_point_range[0].from_value,
+                rate.floating_point_range[0].to_value
+            ),
+            (0.5, 100.0)
+        );
+        assert!(rate.read_only);
+        assert_eq!(video.additional_constraints, "one of: mp4, gif or auto");
+        let set: SetParametersResponse = call(
+            &mut asker,
+            "set_parameters",
+            "SetParameters",
+            SetParametersRequest {
+                parameter: vec![raw::Parameter {
+                    name: "rate".into(),
+                    value: P::Double(10.0).into(),
+                }],
+            },
+        )
+        .await;
+        assert!(!set.results[0].successful);
+        assert!(
+            set.results[0].reason.contains("read only"),
+            "{}",
+            set.results[0].reason
+        );
+    }
+}
