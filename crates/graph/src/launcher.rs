@@ -96,6 +96,9 @@ async fn handshake(
         line = rx => line.context("the stdin reader stopped")??,
         _ = shutdown.requested() => return Ok(None),
     };
+    if line.is_empty() {
+        bail!("the launcher went away before it activated this node");
+    }
     let word = line
         .trim_end()
         .strip_prefix(ACTIVATE)

@@ -42,13 +42,10 @@ impl Arap {
         rest: &[Vector3<f64>],
         triangles: &[[u32; 3]],
         target_weights: Vec<f64>,
-    ) -> Result<Self, String> {
+    ) -> anyhow::Result<Self> {
         let n = rest.len();
         if target_weights.len() != n {
-            return Err(format!(
-                "{} target weights for {n} vertices",
-                target_weights.len()
-            ));
+            anyhow::bail!("{} target weights for {n} vertices", target_weights.len());
         }
         let weights = cotangent_weights(rest, triangles)?;
         let mut off: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
@@ -83,10 +80,8 @@ impl Arap {
                 .map(|row| row.iter().map(|&(j, w)| (j, -2.0 * w)).collect())
                 .collect(),
         };
-        let factor =
-            Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal)).map_err(|e| {
-                format!("ARAP system: {e} (are there mesh pieces without target weight?)")
-            })?;
+        let factor = Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal))
+            .map_err(|e| e.context("ARAP system (are there mesh pieces without target weight?)"))?;
         Ok(Arap {
             rest: rest.to_vec(),
             row_start,
@@ -177,15 +172,12 @@ type WeightedEdge = ((usize, usize), f64);
 fn cotangent_weights(
     p: &[Vector3<f64>],
     triangles: &[[u32; 3]],
-) -> Result<Vec<WeightedEdge>, String> {
+) -> anyhow::Result<Vec<WeightedEdge>> {
     let mut sums: std::collections::HashMap<(usize, usize), f64> = std::collections::HashMap::new();
     for t in triangles {
         let t = t.map(|i| i as usize);
         if t.iter().any(|&i| i >= p.len()) {
-            return Err(format!(
-                "triangle {t:?} names a vertex beyond the {}",
-                p.len()
-            ));
+            anyhow::bail!("triangle {t:?} names a vertex beyond the {}", p.len());
         }
         for k in 0..3 {
             let (o, a, b) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);

@@ -59,7 +59,6 @@ impl Deformer {
                         &body.triangles,
                         vec![target_weight; body.positions.len()],
                     )
-                    .map_err(anyhow::Error::msg)
                     .context("cannot set up ARAP for this mesh")?,
                 )
             }

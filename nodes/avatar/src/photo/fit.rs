@@ -543,8 +543,7 @@ fn outline_displacement(
             .collect(),
         off_diagonal: off,
     };
-    let factor = Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal))
-        .map_err(anyhow::Error::msg)?;
+    let factor = Cholesky::factor(&matrix, minimum_degree(&matrix.off_diagonal))?;
     let rhs: Vec<Vector3<f64>> = pins
         .iter()
         .map(|p| p.unwrap_or_else(Vector3::zeros))

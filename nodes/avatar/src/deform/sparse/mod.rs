@@ -80,13 +80,10 @@ const NONE: usize = usize::MAX;
 
 impl Cholesky {
     /// Factors `a` with the unknowns taken in `order` (a permutation of 0..n).
-    pub fn factor(a: &Symmetric, order: Vec<usize>) -> Result<Self, String> {
+    pub fn factor(a: &Symmetric, order: Vec<usize>) -> anyhow::Result<Self> {
         let n = a.diagonal.len();
         if order.len() != n {
-            return Err(format!(
-                "ordering has {} entries for {n} unknowns",
-                order.len()
-            ));
+            anyhow::bail!("ordering has {} entries for {n} unknowns", order.len());
         }
         let mut position = vec![NONE; n];
         for (k, &i) in order.iter().enumerate() {
@@ -128,9 +125,7 @@ impl Cholesky {
         }
         let nnz = col_start[n];
         if nnz > u32::MAX as usize {
-            return Err(format!(
-                "the factor would have {nnz} entries, more than its u32 indices address"
-            ));
+            anyhow::bail!("the factor would have {nnz} entries, more than its u32 indices address");
         }
         let (mut rows, mut values) = (vec![0usize; nnz], vec![0.0; nnz]);
         let mut next: Vec<usize> = col_start[..n].iter().map(|s| s + 1).collect();
@@ -169,10 +164,10 @@ impl Cholesky {
             }
             // A pivot lost to rounding (relative to its diagonal) means a singular matrix.
             if d.is_nan() || d <= 1e-12 * a.diagonal[order[k]].abs() {
-                return Err(format!(
+                anyhow::bail!(
                     "matrix is not positive definite (pivot {d:e} at unknown {})",
                     order[k]
-                ));
+                );
             }
             rows[col_start[k]] = k;
             values[col_start[k]] = d.sqrt();
@@ -334,7 +329,10 @@ mod tests {
     #[test]
     fn refuses_a_matrix_that_is_not_positive_definite() {
         let (_, a) = grid(5, 5, 0.0); // a Laplacian alone is singular
-        let err = Cholesky::factor(&a, (0..25).collect()).err().unwrap();
+        let err = Cholesky::factor(&a, (0..25).collect())
+            .err()
+            .unwrap()
+            .to_string();
         assert!(err.contains("not positive definite"), "{err}");
     }
 }
