@@ -174,8 +174,9 @@ pinned_venv() {
   touch "$stamp"
 }
 
-# cyclonedds, rosbags, mcap, mcap-ros2-support, LiteRT (ai-edge-litert, the TFLite runtime the
-# tflite crate is checked against) and their dependencies, every wheel hash-checked.
+# cyclonedds, rosbags, mcap, mcap-ros2-support, websockets (the Foxglove client), LiteRT
+# (ai-edge-litert, the TFLite runtime the tflite crate is checked against) and their
+# dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"
 pinned_venv "$VENV" "$(dirname "$0")/interop-requirements.txt"
 

@@ -53,6 +53,12 @@ pub fn kinds() -> Vec<NodeKind> {
             configure: |n| Box::pin(a2v_renderer::node::configure(n)),
         },
         NodeKind {
+            exec: "foxglove_bridge",
+            description: "serves the graph's topics live to the Foxglove app over WebSocket",
+            params: a2v_foxglove_bridge::Config::declare,
+            configure: |n| Box::pin(a2v_foxglove_bridge::configure(n)),
+        },
+        NodeKind {
             exec: "player",
             description: "plays a rosbag2 MCAP bag",
             params: recorder::PlayerConfig::declare,

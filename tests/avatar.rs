@@ -123,7 +123,7 @@ fn deforms_the_bundled_avatar_by_the_generators_stream_and_skips_bad_joint_state
     let meshes = on("/avatar/mesh");
     // Reliable QoS lets the Python subscriber, which turns every 43,551-float mesh into Python
     // objects, hold the stream back; recorded in Rust the node keeps up with the generator's
-    // 20 Hz (docs/BENCHMARKS.md, the avatar node).
+    // 20 Hz (tests/launch_lifecycle.rs).
     assert!(
         meshes.len() >= 40,
         "only {} meshes in ~6 s of a 20 Hz stream",

@@ -18,20 +18,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
-from ros_types import dumps, plain, typestore
-
-
-def plain_mcap(o):
-    if isinstance(o, (bytes, bytearray)):
-        return list(o)
-    if isinstance(o, (list, tuple)):
-        return [plain_mcap(v) for v in o]
-    if hasattr(o, '__slots__') and not isinstance(o, (int, float, str, bool)):
-        return {k: plain_mcap(getattr(o, k)) for k in o.__slots__ if not k.startswith('_')}
-    if hasattr(o, '__dict__'):
-        return {k: plain_mcap(v) for k, v in vars(o).items() if not k.startswith('_')}
-    return plain(o)
-
+from ros_types import dumps, plain, plain_mcap, typestore
 
 bag = pathlib.Path(sys.argv[1])
 check_hashes = '--no-type-hashes' not in sys.argv[2:]

@@ -58,3 +58,16 @@ def plain(msg):
 
 def dumps(value):
     return json.dumps(value, sort_keys=True)
+
+
+def plain_mcap(o):
+    """A message mcap_ros2 decoded as plain Python values (bytes as lists of ints)."""
+    if isinstance(o, (bytes, bytearray)):
+        return list(o)
+    if isinstance(o, (list, tuple)):
+        return [plain_mcap(v) for v in o]
+    if hasattr(o, '__slots__') and not isinstance(o, (int, float, str, bool)):
+        return {k: plain_mcap(getattr(o, k)) for k in o.__slots__ if not k.startswith('_')}
+    if hasattr(o, '__dict__'):
+        return {k: plain_mcap(v) for k, v in vars(o).items() if not k.startswith('_')}
+    return plain(o)

@@ -113,7 +113,11 @@ impl log::Log for Logger {
     }
 
     fn log(&self, record: &log::Record) {
-        if !self.enabled(record.metadata()) || PUBLISHING.with(Cell::get) {
+        // tracing's log records of spans (the foxglove crate turns them on) are no messages.
+        if !self.enabled(record.metadata())
+            || PUBLISHING.with(Cell::get)
+            || record.target() == "tracing::span"
+        {
             return;
         }
         let level = level_of(record.level());

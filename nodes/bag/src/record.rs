@@ -59,14 +59,50 @@ pub async fn record(
     Recording::start(context, options)?.run(shutdown, log).await
 }
 
-/// A recording under way: the bag's writer thread, and the taps it has on this process's
-/// writers from the start, so that none of their messages is missed however soon they come.
-pub struct Recording {
+/// Where a recording's topics and messages go, on a thread of their own so that a slow sink
+/// never stalls reception: a bag, or a live viewer's channels.
+pub trait Sink: Send + 'static {
+    /// What the sink leaves once finished (a bag's metadata).
+    type Finished: Send + 'static;
+    fn open_topic(&mut self, name: &str, type_name: &str, qos: QosYaml) -> Result<()>;
+    /// One message as CDR, encapsulation header included; times in nanoseconds since the epoch.
+    fn write_message(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<()>;
+    fn finish(self) -> Result<Self::Finished>;
+}
+
+impl Sink for BagWriter {
+    type Finished = BagMetadata;
+    fn open_topic(&mut self, name: &str, type_name: &str, qos: QosYaml) -> Result<()> {
+        self.add_topic(name, type_name, vec![qos])
+    }
+    fn write_message(
+        &mut self,
+        topic: &str,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<()> {
+        self.write(topic, log_time, publish_time, data)
+    }
+    fn finish(self) -> Result<BagMetadata> {
+        self.close()
+    }
+}
+
+/// A recording under way: its sink's thread, and the taps it has on this process's writers
+/// from the start, so that none of their messages is missed however soon they come.
+pub struct Recording<S: Sink = BagWriter> {
     context: Context,
-    options: RecordOptions,
+    filter: TopicFilter,
     tx: SyncSender<ToWriter>,
-    writer: std::thread::JoinHandle<Result<BagMetadata>>,
-    /// Triggered by the writer once it has written `max_messages`.
+    writer: std::thread::JoinHandle<Result<S::Finished>>,
+    /// Triggered by the sink's thread once it has written `max_messages`.
     full: Shutdown,
     local: in_process::TapFeed,
 }
@@ -74,13 +110,30 @@ pub struct Recording {
 impl Recording {
     /// Creates the bag and taps this process's writers of the topics to record.
     pub fn start(context: &Context, options: RecordOptions) -> Result<Self> {
-        let mut bag = BagWriter::create(&options.output, options.bag.clone())?;
+        let bag = BagWriter::create(&options.output, options.bag.clone())?;
+        let filter = TopicFilter::new(&options.topics, options.all);
+        Recording::begin(context, filter, options.max_messages, bag)
+    }
+}
+
+impl<S: Sink> Recording<S> {
+    /// Hears `topics` (empty: all) into `sink` and taps this process's writers of them.
+    pub fn with_sink(context: &Context, topics: &[String], sink: S) -> Result<Self> {
+        Recording::begin(context, TopicFilter::new(topics, true), None, sink)
+    }
+
+    fn begin(
+        context: &Context,
+        filter: TopicFilter,
+        max: Option<u64>,
+        mut sink: S,
+    ) -> Result<Self> {
         let (tx, rx) = std::sync::mpsc::sync_channel::<ToWriter>(4096);
-        let (max, full) = (options.max_messages, Shutdown::new());
+        let full = Shutdown::new();
         let stop = full.clone();
         let writer = std::thread::Builder::new()
-            .name("bag-writer".into())
-            .spawn(move || -> Result<BagMetadata> {
+            .name("recording-sink".into())
+            .spawn(move || -> Result<S::Finished> {
                 let mut written = 0u64;
                 for item in rx {
                     match item {
@@ -88,14 +141,14 @@ impl Recording {
                             name,
                             type_name,
                             qos,
-                        } => bag.add_topic(&name, &type_name, vec![qos])?,
+                        } => sink.open_topic(&name, &type_name, qos)?,
                         ToWriter::Message {
                             topic,
                             log_time,
                             publish_time,
                             data,
                         } => {
-                            bag.write(&topic, log_time, publish_time, &data)?;
+                            sink.write_message(&topic, log_time, publish_time, &data)?;
                             written += 1;
                             if max.is_some_and(|m| written >= m) {
                                 stop.trigger();
@@ -104,14 +157,14 @@ impl Recording {
                         }
                     }
                 }
-                bag.close()
+                sink.finish()
             })?;
-        let filter = TopicFilter::new(&options);
+        let wanted = filter.clone();
         let local =
-            in_process::tap_writers(context.domain_id(), move |w| filter.wants(w).is_some());
+            in_process::tap_writers(context.domain_id(), move |w| wanted.wants(w).is_some());
         Ok(Recording {
             context: context.clone(),
-            options,
+            filter,
             tx,
             writer,
             full,
@@ -121,10 +174,10 @@ impl Recording {
 
     /// Records until `shutdown` or `max_messages`: what this process's writers publish from
     /// their taps, and the other processes' topics over DDS as discovery finds them.
-    pub async fn run(mut self, shutdown: Shutdown, log: impl Fn(String)) -> Result<BagMetadata> {
+    pub async fn run(mut self, shutdown: Shutdown, log: impl Fn(String)) -> Result<S::Finished> {
         let participant = self.context.domain_participant();
         let subscriber = participant.create_subscriber(&QosPolicies::builder().build())?;
-        let filter = TopicFilter::new(&self.options);
+        let filter = self.filter.clone();
         let (mut recorded, mut over_dds) = (BTreeSet::new(), BTreeSet::new());
         let (mut dds_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
         // The taps' forwarders end with the recording, whichever way it ends.
@@ -153,7 +206,7 @@ impl Recording {
                         if over_dds.contains(&topic) {
                             continue;
                         }
-                        // A bag writer that has stopped is seen as the recording's end next round.
+                        // A sink that has stopped is seen as the recording's end next round.
                         if !self.add_topic(&writer, &mut recorded, &log) {
                             break;
                         }
@@ -181,7 +234,7 @@ impl Recording {
         taps_end.trigger();
         for task in tap_tasks {
             if let Ok((topic, dropped @ 1..)) = task.await {
-                log(format!("{dropped} messages of {topic} were dropped in this process: the bag writer fell behind"));
+                log(format!("{dropped} messages of {topic} were dropped in this process: the recording's sink fell behind"));
             }
         }
         drop(self.tx);
@@ -190,11 +243,11 @@ impl Recording {
         }
         self.writer
             .join()
-            .map_err(|_| anyhow::anyhow!("the bag writer thread panicked"))?
+            .map_err(|_| anyhow::anyhow!("the recording's sink thread panicked"))?
     }
 
     /// Adds the writer's topic to the bag the first time one of its writers is heard; false
-    /// once the bag writer has stopped.
+    /// once the sink has stopped.
     fn add_topic(
         &self,
         writer: &WriterInfo,
@@ -246,14 +299,14 @@ struct TopicFilter {
 }
 
 impl TopicFilter {
-    fn new(options: &RecordOptions) -> Self {
-        let named = options
-            .topics
+    /// `topics` by name, or with none named all of them if `all`.
+    fn new(topics: &[String], all: bool) -> Self {
+        let named = topics
             .iter()
             .map(|t| a2v_graph::args::resolve_name(t, "/", "recorder"))
             .collect::<BTreeSet<_>>();
         TopicFilter {
-            named: (!options.topics.is_empty() || !options.all).then_some(named),
+            named: (!topics.is_empty() || !all).then_some(named),
         }
     }
 
@@ -292,7 +345,7 @@ fn subscribe(
         .with_context(|| format!("cannot subscribe to {topic}"))
 }
 
-/// Sends what a DDS reader hears from other processes to the bag writer.
+/// Sends what a DDS reader hears from other processes to the sink.
 async fn forward_dds(
     reader: rustdds::no_key::SimpleDataReader<RawCdr, RawAdapter>,
     topic: String,
@@ -322,7 +375,7 @@ async fn forward_dds(
     }
 }
 
-/// Sends a tapped writer's samples to the bag writer until `end`, then those already published;
+/// Sends a tapped writer's samples to the sink until `end`, then those already published;
 /// returns the topic and how many samples the tap dropped.
 async fn forward_tap(
     tap: in_process::Tap,

@@ -29,7 +29,7 @@ pub enum ChunkCompression {
 impl ChunkCompression {
     /// zstd takes -7 (fastest) to 22, lz4 0 to 12. For the demo's bag zstd at 1 took about
     /// 40 % less CPU than at 3 for a bag 4 % larger; at -1, a fifth less again for 7 % larger
-    /// (docs/BENCHMARKS.md).
+    /// (measured 2026-12-17).
     pub fn check_level(self, level: i64) -> Result<i32> {
         let range = match self {
             ChunkCompression::Zstd => -7..=22,
@@ -75,7 +75,7 @@ pub struct BagOptions {
 impl Default for BagOptions {
     /// Chunks uncompressed, as `ros2 bag record` writes MCAP (rosbag2's storage plugin sets
     /// `Compression::None`): at 30 Hz, zstd over four 512² image streams took a tenth of the
-    /// demo graph's CPU (docs/BENCHMARKS.md). zstd and lz4 are a parameter away.
+    /// demo graph's CPU (measured 2026-12-18). zstd and lz4 are a parameter away.
     fn default() -> Self {
         BagOptions {
             compression: ChunkCompression::None,
