@@ -8,6 +8,7 @@
 #   - rustfmt and clippy, if the toolchain lacks them;
 #   - a Python venv with the real peers the interop tests talk to (ROS 2's, LiteRT; pinned);
 #   - the Khronos glTF validator (npm, pinned by its lock file) the avatar's .glb is checked by;
+#   - Fast DDS and Cyclone DDS's C tools (Debian), and the native Fast DDS peer built on them;
 #   - with `bench`: venvs with the peers benchmarks compare against (libigl, pyrender).
 # Safe to run again: finished steps are skipped. Prints the env file to source.
 set -euo pipefail
@@ -193,6 +194,31 @@ if [ ! -f "$GLTF_STAMP" ]; then
   touch "$GLTF_STAMP"
 fi
 
+# Debian packages, installed when missing (as root; otherwise the command to run is named).
+debian_packages() {
+  local missing=() pkg
+  for pkg in "$@"; do dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "ok installed" || missing+=("$pkg"); done
+  [ ${#missing[@]} = 0 ] && return
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    say "installing ${missing[*]} (Debian)"
+    apt-get install -y -q "${missing[@]}" >&2 || { apt-get update -q >&2 && apt-get install -y -q "${missing[@]}" >&2; }
+  else
+    say "missing Debian packages: sudo apt-get install ${missing[*]}"; exit 1
+  fi
+}
+
+# eProsima Fast DDS (the DDS of rmw_fastrtps, ROS 2's default) and Cyclone DDS's C tools
+# (ddsperf), and the native Fast DDS peer the interop tests run, built from its one source file.
+debian_packages libfastrtps-dev cyclonedds-tools g++
+PEER_SRC="$(dirname "$0")/../tests/interop/fastdds_peer.cpp"
+FASTDDS_PEER="$CACHE/fastdds-peer-$(sha256sum "$PEER_SRC" | cut -c1-12)/fastdds_peer"
+if [ ! -x "$FASTDDS_PEER" ]; then
+  say "building the Fast DDS peer ($(dpkg-query -W -f='${Version}' libfastrtps-dev))"
+  rm -rf "$CACHE"/fastdds-peer-*; mkdir -p "$(dirname "$FASTDDS_PEER")"
+  g++ -O2 -std=c++17 -Wall -o "$FASTDDS_PEER.tmp" "$PEER_SRC" -lfastrtps -lfastcdr >&2
+  mv "$FASTDDS_PEER.tmp" "$FASTDDS_PEER"
+fi
+
 # `setup.sh bench`: also the peers benchmarks compare against (libigl; pyrender, which needs
 # numpy < 2), in venvs of their own.
 BENCH_VENV="$CACHE/bench-venv"
@@ -201,14 +227,7 @@ if [ "$MODE" = bench ]; then
   pinned_venv "$BENCH_VENV" "$(dirname "$0")/bench-requirements.txt"
   pinned_venv "$RENDER_BENCH_VENV" "$(dirname "$0")/render-bench-requirements.txt"
   # pyrender draws offscreen through OSMesa (Mesa's llvmpipe), a Debian package.
-  if ! ldconfig -p | grep -q libOSMesa; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-      say "installing libosmesa6 (Debian) for pyrender"
-      apt-get install -y -q libosmesa6 >&2 || { apt-get update -q >&2 && apt-get install -y -q libosmesa6 >&2; }
-    else
-      say "pyrender needs OSMesa: install libosmesa6 (Debian: sudo apt-get install libosmesa6)"; exit 1
-    fi
-  fi
+  debian_packages libosmesa6
 fi
 
 ENV_FILE="$CACHE/env.sh"
@@ -220,6 +239,7 @@ export A2V_ANNY="$ANNY"
 export A2V_MEDIAPIPE="$MEDIAPIPE"
 export A2V_TEST_PHOTOS="$PHOTOS"
 export A2V_GLTF_VALIDATOR="$GLTF/node_modules/gltf-validator"
+export A2V_FASTDDS_PEER="$FASTDDS_PEER"
 $( [ -x "$BENCH_VENV/bin/python" ] && echo "export A2V_BENCH_PYTHON=\"$BENCH_VENV/bin/python\"" )
 $( [ -x "$RENDER_BENCH_VENV/bin/python" ] && echo "export A2V_RENDER_BENCH_PYTHON=\"$RENDER_BENCH_VENV/bin/python\"" )
 # Everything this project runs discovers peers on this machine only, unless a user asks otherwise.

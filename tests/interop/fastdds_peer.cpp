@@ -1,0 +1,326 @@
+// A native eProsima Fast DDS peer for the interop tests and benchmarks, on ROS_DOMAIN_ID, with
+// the participant settings rmw_fastrtps (Jazzy) uses for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+// (shared memory and UDPv4 transports, no multicast, 127.0.0.1 as initial peer), its UDP
+// transport held to the loopback interface as everything on this machine must be.
+//
+// It carries each message as the CDR payload on the wire (encapsulation header included), so one
+// program speaks every ROS 2 type: the type name is given, the bytes are the peer's.
+//
+//   fastdds_peer sub TOPIC=TYPE[@QOS][=COUNT]... [--count N] [--timeout S]
+//       prints "ready" once its readers exist, then a line per sample:
+//       TOPIC RECEIVED_UNIX_NS HEX_PAYLOAD
+//       and exits 0 once every topic has its COUNT (N) samples, 3 if the timeout comes first.
+//   fastdds_peer pub [--timeout S]
+//       reads lines "TOPIC TYPE QOS HEX_PAYLOAD" on stdin, waits until each topic has a matched
+//       reader, writes them in order and waits for every reliable sample's acknowledgement.
+//
+// QOS is reliable (keep last 10, volatile: rclcpp's default), sensor_data (best effort, keep
+// last 5) or latched (reliable, transient local, keep last 1).
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::InstanceHandle_t;
+using eprosima::fastrtps::rtps::IPLocator;
+using eprosima::fastrtps::rtps::Locator_t;
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+namespace {
+
+struct Raw {
+  std::vector<unsigned char> bytes;  // the whole serialized payload, encapsulation first
+};
+
+class RawType : public TopicDataType {
+ public:
+  explicit RawType(const std::string& name) {
+    setName(name.c_str());
+    m_typeSize = 1024;  // the first allocation; unbounded types grow, as rmw_fastrtps's do
+    m_isGetKeyDefined = false;
+    auto_fill_type_information(false);
+    auto_fill_type_object(false);
+  }
+  bool serialize(void* data, SerializedPayload_t* payload) override {
+    const auto& bytes = static_cast<Raw*>(data)->bytes;
+    if (bytes.size() < 4 || payload->max_size < bytes.size()) return false;
+    std::memcpy(payload->data, bytes.data(), bytes.size());
+    payload->length = static_cast<uint32_t>(bytes.size());
+    payload->encapsulation = bytes[1] == 1 ? CDR_LE : CDR_BE;
+    return true;
+  }
+  bool deserialize(SerializedPayload_t* payload, void* data) override {
+    static_cast<Raw*>(data)->bytes.assign(payload->data, payload->data + payload->length);
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<uint32_t>(static_cast<Raw*>(data)->bytes.size()); };
+  }
+  void* createData() override { return new Raw(); }
+  void deleteData(void* data) override { delete static_cast<Raw*>(data); }
+  bool getKey(void*, InstanceHandle_t*, bool) override { return false; }
+};
+
+DomainParticipant* localhost_participant() {
+  const char* domain = std::getenv("ROS_DOMAIN_ID");
+  DomainParticipantQos qos = PARTICIPANT_QOS_DEFAULT;
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.metatrafficMulticastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(Locator_t());
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.push_back(
+      std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->maxInitialPeersRange = 32;
+  udp->interfaceWhiteList.emplace_back("127.0.0.1");
+  qos.transport().user_transports.push_back(udp);
+  Locator_t localhost;
+  IPLocator::setIPv4(localhost, "127.0.0.1");
+  builtin.initialPeersList.push_back(localhost);
+  builtin.readerHistoryMemoryPolicy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  builtin.writerHistoryMemoryPolicy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  const std::string enclave = "enclave=/;";
+  qos.user_data().setValue(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
+  qos.name("/");
+  return DomainParticipantFactory::get_instance()->create_participant(
+      domain ? std::atoi(domain) : 0, qos);
+}
+
+template <typename Qos>
+bool apply_profile(const std::string& profile, Qos& qos) {
+  qos.history().kind = KEEP_LAST_HISTORY_QOS;
+  qos.endpoint().history_memory_policy =
+      eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  if (profile == "reliable") {
+    qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = VOLATILE_DURABILITY_QOS;
+    qos.history().depth = 10;
+  } else if (profile == "sensor_data") {
+    qos.reliability().kind = BEST_EFFORT_RELIABILITY_QOS;
+    qos.durability().kind = VOLATILE_DURABILITY_QOS;
+    qos.history().depth = 5;
+  } else if (profile == "latched") {
+    qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
+    qos.history().depth = 1;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+Topic* ros_topic(DomainParticipant* participant, const std::string& name, const std::string& type) {
+  if (!participant->find_type(type)) TypeSupport(new RawType(type)).register_type(participant);
+  return participant->create_topic("rt" + name, type, TOPIC_QOS_DEFAULT);
+}
+
+std::string to_hex(const std::vector<unsigned char>& bytes) {
+  static const char digits[] = "0123456789abcdef";
+  std::string out(bytes.size() * 2, '0');
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    out[2 * i] = digits[bytes[i] >> 4];
+    out[2 * i + 1] = digits[bytes[i] & 15];
+  }
+  return out;
+}
+
+bool from_hex(const std::string& hex, std::vector<unsigned char>& bytes) {
+  if (hex.size() % 2) return false;
+  bytes.resize(hex.size() / 2);
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    char pair[3] = {hex[2 * i], hex[2 * i + 1], 0};
+    char* end = nullptr;
+    bytes[i] = static_cast<unsigned char>(std::strtoul(pair, &end, 16));
+    if (end != pair + 2) return false;
+  }
+  return true;
+}
+
+int64_t unix_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+class Printer : public DataReaderListener {
+ public:
+  Printer(std::string topic, long wanted, std::mutex& out)
+      : wanted(wanted), topic_(std::move(topic)), out_(out) {}
+  void on_data_available(DataReader* reader) override {
+    Raw raw;
+    SampleInfo info;
+    while (reader->take_next_sample(&raw, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const int64_t now = unix_ns();
+      std::lock_guard<std::mutex> lock(out_);
+      std::cout << topic_ << ' ' << now << ' ' << to_hex(raw.bytes) << '\n' << std::flush;
+      ++count;
+    }
+  }
+  const long wanted;
+  std::atomic<long> count{0};
+
+ private:
+  std::string topic_;
+  std::mutex& out_;
+};
+
+int subscribe(const std::vector<std::string>& specs, long count, double timeout) {
+  DomainParticipant* participant = localhost_participant();
+  if (!participant) return 2;
+  Subscriber* subscriber = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  std::mutex out;
+  std::vector<std::unique_ptr<Printer>> printers;
+  for (const auto& spec : specs) {
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos) {
+      std::cerr << "not TOPIC=TYPE[@QOS][=COUNT]: " << spec << '\n';
+      return 2;
+    }
+    const std::string name = spec.substr(0, eq);
+    std::string type = spec.substr(eq + 1), profile = "reliable";
+    long wanted = count;
+    if (const auto second = type.find('='); second != std::string::npos) {
+      wanted = std::atol(type.c_str() + second + 1);
+      type.resize(second);
+    }
+    if (const auto at = type.find('@'); at != std::string::npos) {
+      profile = type.substr(at + 1);
+      type.resize(at);
+    }
+    DataReaderQos qos = DATAREADER_QOS_DEFAULT;
+    if (!apply_profile(profile, qos)) {
+      std::cerr << "unknown QoS profile " << profile << '\n';
+      return 2;
+    }
+    printers.push_back(std::make_unique<Printer>(name, wanted, out));
+    subscriber->create_datareader(ros_topic(participant, name, type), qos, printers.back().get());
+  }
+  {
+    std::lock_guard<std::mutex> lock(out);
+    std::cout << "ready\n" << std::flush;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  auto all_in = [&] {
+    for (const auto& p : printers)
+      if (p->count < p->wanted) return false;
+    return true;
+  };
+  while (!all_in() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const bool complete = all_in();
+  if (!complete) {
+    for (size_t i = 0; i < printers.size(); ++i)
+      std::cerr << specs[i] << ": " << printers[i]->count << " of " << printers[i]->wanted << '\n';
+  }
+  subscriber->set_listener(nullptr);
+  participant->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant);
+  return complete ? 0 : 3;
+}
+
+int publish(double timeout) {
+  DomainParticipant* participant = localhost_participant();
+  if (!participant) return 2;
+  Publisher* publisher = participant->create_publisher(PUBLISHER_QOS_DEFAULT);
+  std::map<std::string, DataWriter*> writers;
+  std::vector<std::pair<DataWriter*, Raw>> messages;
+  std::string line;
+  while (std::getline(std::cin, line)) {
+    if (line.empty()) continue;
+    std::istringstream fields(line);
+    std::string name, type, profile, hex;
+    fields >> name >> type >> profile >> hex;
+    Raw raw;
+    if (!from_hex(hex, raw.bytes) || raw.bytes.size() < 4) {
+      std::cerr << "not TOPIC TYPE QOS HEX_PAYLOAD: " << line.substr(0, 80) << '\n';
+      return 2;
+    }
+    auto& writer = writers[name];
+    if (!writer) {
+      DataWriterQos qos = DATAWRITER_QOS_DEFAULT;
+      if (!apply_profile(profile, qos)) {
+        std::cerr << "unknown QoS profile " << profile << '\n';
+        return 2;
+      }
+      writer = publisher->create_datawriter(ros_topic(participant, name, type), qos);
+    }
+    messages.emplace_back(writer, std::move(raw));
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  for (const auto& [name, writer] : writers) {
+    PublicationMatchedStatus status;
+    while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+           status.current_count == 0) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        std::cerr << "no subscriber matched " << name << '\n';
+        return 2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the reader's side of matching
+  for (auto& [writer, raw] : messages) writer->write(&raw);
+  bool acknowledged = true;
+  for (const auto& [name, writer] : writers) {
+    if (writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(5, 0)) !=
+        ReturnCode_t::RETCODE_OK) {
+      std::cerr << "not every sample on " << name << " was acknowledged\n";
+      acknowledged = false;
+    }
+  }
+  participant->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant);
+  return acknowledged ? 0 : 4;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  std::vector<std::string> specs;
+  long count = 1;
+  double timeout = 30;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--count" && i + 1 < argc) {
+      count = std::atol(argv[++i]);
+    } else if (arg == "--timeout" && i + 1 < argc) {
+      timeout = std::atof(argv[++i]);
+    } else {
+      specs.push_back(arg);
+    }
+  }
+  if (mode == "sub" && !specs.empty()) return subscribe(specs, count, timeout);
+  if (mode == "pub" && specs.empty()) return publish(timeout);
+  std::cerr << "usage: fastdds_peer sub TOPIC=TYPE[@QOS][=COUNT]... [--count N] [--timeout S]\n"
+               "       fastdds_peer pub [--timeout S] < lines of TOPIC TYPE QOS HEX_PAYLOAD\n";
+  return 2;
+}
