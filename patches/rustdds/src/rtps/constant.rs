@@ -107,7 +107,19 @@ pub const DATAGRAM_HEADER_OVERHEAD: usize = 48;
 // Readers (v2.5 Section 8.4.14.1.1), so this is a constant and must NOT be
 // varied per peer. Per-peer path MTU only controls how many fragments we pack
 // into each DATAFRAG submessage / datagram, never the fragment size itself.
-pub const FRAGMENT_SIZE: usize = 256;
+//
+// 1344 bytes, Cyclone DDS's default: one fragment still fits a 1500-byte-MTU
+// datagram, and a NACK_FRAG's 256-bit set spans 344 KB of a sample rather than
+// 64 KB, so a reader can ask for a lost image in one or two rounds instead of a
+// dozen (a 512x512 rgb8 image to a stock Fast DDS 2.9 reader on loopback: 3.2 s
+// each at 256 bytes).
+pub const FRAGMENT_SIZE: usize = 1344;
+
+// Bytes of requested fragments a writer resends to one reader per repair round (every
+// repair interval, 10 ms by default): half a stock Linux socket receive buffer
+// (net.core.rmem_default, 208 KiB), so that a repair burst does not itself overflow a reader
+// on its default settings.
+pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 96 * 1024;
 
 /// Convert an interface MTU into the RTPS-message (UDP payload) budget usable
 /// for submessage/fragment packing: `mtu - DATAGRAM_HEADER_OVERHEAD`, floored

@@ -31,7 +31,7 @@ use crate::{
       DEFAULT_WRITER_MAX_SAMPLES, FALLBACK_MAX_AGGREGATED_DATAGRAM_SIZE, FRAGMENT_SIZE,
       HEARTBEAT_PERIOD_FAST, HEARTBEAT_PERIOD_SLOW, HEARTBEAT_SUBMESSAGE_SERIALIZED_SIZE,
       NACK_RESPONSE_DELAY, NACK_SUPPRESSION_DURATION, REPAIR_BATCH_MAX_BYTES,
-      REPAIR_INTERVAL_DEFAULT, REPAIR_INTERVAL_MAX, REPAIR_INTERVAL_MIN,
+      REPAIR_FRAG_BYTES_PER_ROUND, REPAIR_INTERVAL_DEFAULT, REPAIR_INTERVAL_MAX, REPAIR_INTERVAL_MIN,
     },
     outbound::{SocketId, TrafficClass},
     rtps_reader_proxy::RtpsReaderProxy,
@@ -1582,50 +1582,76 @@ impl Writer {
     reader_proxy: &mut RtpsReaderProxy, /* This is mutable proxy temporarily detached from the
                                          * set of reader proxies */
   ) {
-    // Decide the (max) number of frags to be sent
-    let max_send_count = 8;
-
     let reader_guid = reader_proxy.remote_reader_guid;
+    let fragment_size = FRAGMENT_SIZE as u16;
 
-    // Get (an iterator to) frags requested but not yet sent
-    // reader_proxy.
-    // Iterate over frags to be sent
-    for (seq_num, frag_num) in reader_proxy.frags_requested_iterator().take(max_send_count) {
-      // Sanity check request
-      // ^^^ TODO
+    // The requested fragments of the first sample that has any, up to one round's byte
+    // budget, as runs of consecutive fragment numbers.
+    let max_frags = (REPAIR_FRAG_BYTES_PER_ROUND / FRAGMENT_SIZE).max(1);
+    let mut runs: Vec<(SequenceNumber, u32, u32)> = Vec::new(); // (sample, first, count)
+    for (seq_num, frag_num) in reader_proxy.frags_requested_iterator().take(max_frags) {
+      let f = u32::from(frag_num);
+      match runs.last_mut() {
+        Some((sn, first, count)) if *sn == seq_num && *first + *count == f => *count += 1,
+        _ => runs.push((seq_num, f, 1)),
+      }
+    }
 
-      if let Some(cache_change) = self.send_buffer.get_by_sn(seq_num) {
-        // If the data is meant for a single reader only, make sure it is the one we're
-        // about to send frags to.
-        if let Some(single_reader_guid) = cache_change.write_options.to_single_reader() {
-          if single_reader_guid != reader_guid {
-            error!(
-              "We were asked to send datafrags meant for the reader {single_reader_guid:?} to a \
-               different reader {reader_guid:?}. Not gonna happen."
-            );
-            return;
-          }
+    for (seq_num, first, count) in runs {
+      let Some(cache_change) = self.send_buffer.get_by_sn(seq_num) else {
+        error!(
+          "handle_repair_frags_send_worker: {:?} missing from send buffer. topic={:?}",
+          seq_num, self.my_topic_name
+        );
+        // TODO: Should we send a GAP message then?
+        for f in first..first + count {
+          reader_proxy.mark_frag_sent(seq_num, &FragmentNumber::new(f));
         }
+        continue;
+      };
+      // If the data is meant for a single reader only, make sure it is the one we're
+      // about to send frags to.
+      if let Some(single_reader_guid) = cache_change.write_options.to_single_reader() {
+        if single_reader_guid != reader_guid {
+          error!(
+            "We were asked to send datafrags meant for the reader {single_reader_guid:?} to a \
+             different reader {reader_guid:?}. Not gonna happen."
+          );
+          return;
+        }
+      }
+      let data_size = cache_change.data_value.payload_size();
+      let Ok(sample_size) = u32::try_from(data_size) else {
+        error!("handle_repair_frags_send_worker: data_size {data_size} does not fit in u32");
+        return;
+      };
+      let num_frags = sample_size.div_ceil(u32::from(fragment_size));
 
-        // Generate datafrag message
+      // Consecutive requested fragments go out together, as many to a DATAFRAG as the
+      // reader's datagram budget takes, the way the first transmission packs them.
+      let mut start = first;
+      while start < first + count {
         let mut message_builder = MessageBuilder::new();
         if let Some(src_ts) = cache_change.write_options.source_timestamp() {
           message_builder = message_builder.ts_msg(self.endianness, Some(src_ts));
         }
-
-        let fragment_size: u32 = FRAGMENT_SIZE as u32;
-        let data_size: u32 = cache_change.data_value.payload_size() as u32; // TODO: overflow check
-
+        let k = frags_per_datafrag(
+          message_builder.len_serialized(),
+          reader_proxy.max_datagram_payload(),
+          start,
+          num_frags,
+          fragment_size,
+          data_size,
+        )
+        .min(first + count - start);
         message_builder = message_builder.data_frag_msg(
           &cache_change,
           reader_guid.entity_id, // reader
           self.my_guid,          // writer
-          frag_num,
-          // Repair responds to specifically-NACKed fragment numbers (possibly
-          // non-contiguous), so retransmit one fragment per submessage.
-          1,
-          fragment_size as u16, // TODO: overflow check
-          data_size,
+          FragmentNumber::new(start),
+          k as u16,
+          fragment_size,
+          sample_size,
           self.endianness,
           self.security_plugins.as_ref(),
         );
@@ -1640,16 +1666,12 @@ impl Writer {
           &mut std::iter::once(&*reader_proxy),
           TrafficClass::Control,
         );
-      } else {
-        error!(
-          "handle_repair_frags_send_worker: {:?} missing from send buffer. topic={:?}",
-          seq_num, self.my_topic_name
-        );
-        // TODO: Should we send a GAP message then?
+        for f in start..start + k {
+          reader_proxy.mark_frag_sent(seq_num, &FragmentNumber::new(f));
+        }
+        start += k;
       }
-
-      reader_proxy.mark_frag_sent(seq_num, &frag_num);
-    } // for
+    }
   } // fn
 
   /// Removes permanently cacheChanges from DDSCache.
