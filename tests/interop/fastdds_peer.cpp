@@ -10,9 +10,14 @@
 //       prints "ready" once its readers exist, then a line per sample:
 //       TOPIC RECEIVED_UNIX_NS HEX_PAYLOAD
 //       and exits 0 once every topic has its COUNT (N) samples, 3 if the timeout comes first.
+//       With --stamps, a line is TOPIC RECEIVED_UNIX_NS STAMP_UNIX_NS BYTES instead, the stamp
+//       read from the std_msgs/Header that begins the message (for benchmarks).
 //   fastdds_peer pub [--timeout S]
 //       reads lines "TOPIC TYPE QOS HEX_PAYLOAD" on stdin, waits until each topic has a matched
 //       reader, writes them in order and waits for every reliable sample's acknowledgement.
+//   fastdds_peer images --streams N --size S --rate HZ --count C [--timeout S]
+//       the benchmark publisher: N reliable streams /bench/image_K of S×S rgb8
+//       sensor_msgs/Image, C each at HZ, all streams at once, each stamped with its send time.
 //
 // QOS is reliable (keep last 10, volatile: rclcpp's default), sensor_data (best effort, keep
 // last 5) or latched (reliable, transient local, keep last 1).
@@ -169,10 +174,22 @@ int64_t unix_ns() {
       .count();
 }
 
+// The stamp of the std_msgs/Header a message begins with, in nanoseconds since the epoch.
+int64_t header_stamp_ns(const std::vector<unsigned char>& bytes) {
+  if (bytes.size() < 12) return 0;
+  const bool little = bytes[1] == 1;
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) v |= uint32_t(bytes[at + (little ? k : 3 - k)]) << (8 * k);
+    return v;
+  };
+  return int64_t(int32_t(u32(4))) * 1000000000 + u32(8);
+}
+
 class Printer : public DataReaderListener {
  public:
-  Printer(std::string topic, long wanted, std::mutex& out)
-      : wanted(wanted), topic_(std::move(topic)), out_(out) {}
+  Printer(std::string topic, long wanted, bool stamps, std::mutex& out)
+      : wanted(wanted), topic_(std::move(topic)), stamps_(stamps), out_(out) {}
   void on_data_available(DataReader* reader) override {
     Raw raw;
     SampleInfo info;
@@ -180,7 +197,12 @@ class Printer : public DataReaderListener {
       if (!info.valid_data) continue;
       const int64_t now = unix_ns();
       std::lock_guard<std::mutex> lock(out_);
-      std::cout << topic_ << ' ' << now << ' ' << to_hex(raw.bytes) << '\n' << std::flush;
+      std::cout << topic_ << ' ' << now << ' ';
+      if (stamps_)
+        std::cout << header_stamp_ns(raw.bytes) << ' ' << raw.bytes.size();
+      else
+        std::cout << to_hex(raw.bytes);
+      std::cout << '\n' << std::flush;
       ++count;
     }
   }
@@ -189,10 +211,11 @@ class Printer : public DataReaderListener {
 
  private:
   std::string topic_;
+  bool stamps_;
   std::mutex& out_;
 };
 
-int subscribe(const std::vector<std::string>& specs, long count, double timeout) {
+int subscribe(const std::vector<std::string>& specs, long count, double timeout, bool stamps) {
   DomainParticipant* participant = localhost_participant();
   if (!participant) return 2;
   Subscriber* subscriber = participant->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
@@ -220,7 +243,7 @@ int subscribe(const std::vector<std::string>& specs, long count, double timeout)
       std::cerr << "unknown QoS profile " << profile << '\n';
       return 2;
     }
-    printers.push_back(std::make_unique<Printer>(name, wanted, out));
+    printers.push_back(std::make_unique<Printer>(name, wanted, stamps, out));
     subscriber->create_datareader(ros_topic(participant, name, type), qos, printers.back().get());
   }
   {
@@ -301,26 +324,115 @@ int publish(double timeout) {
   return acknowledged ? 0 : 4;
 }
 
+// A sensor_msgs/Image in little-endian CDR, encapsulation header first.
+class ImageCdr {
+ public:
+  ImageCdr(uint32_t size) {
+    bytes_ = {0, 1, 0, 0};
+    u32(0), u32(0);  // the stamp, set by stamp()
+    text("bench");
+    u32(size), u32(size);
+    text("rgb8");
+    bytes_.push_back(0);  // is_bigendian
+    u32(size * 3);
+    u32(size * size * 3);
+    for (uint32_t i = 0; i < size * size * 3; ++i) bytes_.push_back(static_cast<unsigned char>(i % 251));
+  }
+  Raw stamped(int64_t ns) {
+    Raw raw{bytes_};
+    const uint32_t sec = uint32_t(ns / 1000000000), nanosec = uint32_t(ns % 1000000000);
+    for (int k = 0; k < 4; ++k) {
+      raw.bytes[4 + k] = static_cast<unsigned char>(sec >> (8 * k));
+      raw.bytes[8 + k] = static_cast<unsigned char>(nanosec >> (8 * k));
+    }
+    return raw;
+  }
+
+ private:
+  void u32(uint32_t v) {
+    while ((bytes_.size() - 4) % 4) bytes_.push_back(0);  // CDR aligns from after the header
+    for (int k = 0; k < 4; ++k) bytes_.push_back(static_cast<unsigned char>(v >> (8 * k)));
+  }
+  void text(const std::string& t) {
+    u32(uint32_t(t.size() + 1));
+    bytes_.insert(bytes_.end(), t.begin(), t.end());
+    bytes_.push_back(0);
+  }
+  std::vector<unsigned char> bytes_;
+};
+
+int publish_images(long streams, uint32_t size, double rate, long count, double timeout) {
+  DomainParticipant* participant = localhost_participant();
+  if (!participant) return 2;
+  Publisher* publisher = participant->create_publisher(PUBLISHER_QOS_DEFAULT);
+  DataWriterQos qos = DATAWRITER_QOS_DEFAULT;
+  apply_profile("reliable", qos);
+  std::vector<DataWriter*> writers;
+  for (long k = 0; k < streams; ++k)
+    writers.push_back(publisher->create_datawriter(
+        ros_topic(participant, "/bench/image_" + std::to_string(k), "sensor_msgs::msg::dds_::Image_"),
+        qos));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  for (auto* writer : writers) {
+    PublicationMatchedStatus status;
+    while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+           status.current_count == 0) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        std::cerr << "no subscriber matched the benchmark streams\n";
+        return 2;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ImageCdr image(size);
+  const auto start = std::chrono::steady_clock::now();
+  for (long i = 0; i < count; ++i) {
+    std::this_thread::sleep_until(start + std::chrono::duration<double>(i / rate));
+    for (auto* writer : writers) {
+      Raw raw = image.stamped(unix_ns());
+      writer->write(&raw);
+    }
+  }
+  for (auto* writer : writers) writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0));
+  participant->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(participant);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   std::vector<std::string> specs;
-  long count = 1;
-  double timeout = 30;
+  long count = 1, streams = 1, size = 512;
+  double timeout = 30, rate = 30;
+  bool stamps = false;
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--count" && i + 1 < argc) {
+    const bool valued = i + 1 < argc;
+    if (arg == "--count" && valued) {
       count = std::atol(argv[++i]);
-    } else if (arg == "--timeout" && i + 1 < argc) {
+    } else if (arg == "--timeout" && valued) {
       timeout = std::atof(argv[++i]);
+    } else if (arg == "--streams" && valued) {
+      streams = std::atol(argv[++i]);
+    } else if (arg == "--size" && valued) {
+      size = std::atol(argv[++i]);
+    } else if (arg == "--rate" && valued) {
+      rate = std::atof(argv[++i]);
+    } else if (arg == "--stamps") {
+      stamps = true;
     } else {
       specs.push_back(arg);
     }
   }
-  if (mode == "sub" && !specs.empty()) return subscribe(specs, count, timeout);
+  if (mode == "sub" && !specs.empty()) return subscribe(specs, count, timeout, stamps);
   if (mode == "pub" && specs.empty()) return publish(timeout);
-  std::cerr << "usage: fastdds_peer sub TOPIC=TYPE[@QOS][=COUNT]... [--count N] [--timeout S]\n"
-               "       fastdds_peer pub [--timeout S] < lines of TOPIC TYPE QOS HEX_PAYLOAD\n";
+  if (mode == "images" && specs.empty() && streams > 0 && size > 0 && rate > 0)
+    return publish_images(streams, uint32_t(size), rate, count, timeout);
+  std::cerr << "usage: fastdds_peer sub TOPIC=TYPE[@QOS][=COUNT]... [--count N] [--timeout S] [--stamps]\n"
+               "       fastdds_peer pub [--timeout S] < lines of TOPIC TYPE QOS HEX_PAYLOAD\n"
+               "       fastdds_peer images --streams N --size S --rate HZ --count C [--timeout S]\n";
   return 2;
 }

@@ -1,5 +1,6 @@
 //! `a2v-bench dds`: image streams on loopback, reliable: ours→ours, ours→Cyclone and
-//! Cyclone→Cyclone (the baseline, in the same run), with delivery, throughput and latency.
+//! Cyclone→Cyclone, ours→Fast DDS, Fast DDS→ours and Fast DDS→Fast DDS (the peers' own pairs
+//! are the baselines, in the same run), with delivery, throughput and latency.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -271,72 +272,140 @@ fn cyclone_result(
     Ok((received, span, latency))
 }
 
+fn fastdds_peer() -> Result<String> {
+    std::env::var("A2V_FASTDDS_PEER")
+        .context("A2V_FASTDDS_PEER is unset: source the env file scripts/setup.sh prints")
+}
+
+/// The native Fast DDS subscriber (tests/interop/fastdds_peer.cpp) on the benchmark streams,
+/// printing each sample's receive time and stamp.
+fn fastdds_sub(
+    domain: u16,
+    spec: StreamSpec,
+) -> Result<(std::process::Child, BufReader<std::process::ChildStdout>)> {
+    let mut child = Command::new(fastdds_peer()?)
+        .arg("sub")
+        .args((0..spec.streams).map(|k| format!("/bench/image_{k}={}", Image::dds_type_name())))
+        .args(["--count", &spec.count().to_string()])
+        .args(["--timeout", &(spec.seconds + 20.0).to_string(), "--stamps"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()?;
+    let mut out = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line)?;
+    if line.trim() != "ready" {
+        bail!("the Fast DDS benchmark subscriber did not start");
+    }
+    Ok((child, out))
+}
+
+fn fastdds_result(
+    mut child: std::process::Child,
+    out: BufReader<std::process::ChildStdout>,
+    spec: StreamSpec,
+) -> Result<(usize, f64, Vec<u64>)> {
+    let mut latency = Vec::new();
+    let (mut first, mut last) = (u64::MAX, 0u64);
+    for line in out.lines() {
+        let line = line?;
+        let mut fields = line.split(' ').skip(1).map(str::parse::<u64>);
+        let (Some(Ok(received)), Some(Ok(stamp))) = (fields.next(), fields.next()) else {
+            bail!("the Fast DDS subscriber printed {line:?}");
+        };
+        latency.push(received.saturating_sub(stamp));
+        first = first.min(received);
+        last = last.max(received);
+    }
+    child.wait()?; // it exits 3 when samples are missing: the count says so
+    let span = last.saturating_sub(first) as f64 / 1e9 + 1.0 / spec.rate;
+    Ok((latency.len(), span, latency))
+}
+
+/// The native Fast DDS publisher of the benchmark streams, to the end of its acknowledgements.
+fn fastdds_publish(domain: u16, spec: StreamSpec) -> Result<()> {
+    let status = Command::new(fastdds_peer()?)
+        .arg("images")
+        .args(["--streams", &spec.streams.to_string()])
+        .args(["--size", &spec.size.to_string()])
+        .args(["--rate", &spec.rate.to_string()])
+        .args(["--count", &spec.count().to_string()])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .status()?;
+    if !status.success() {
+        bail!("the Fast DDS benchmark publisher failed");
+    }
+    Ok(())
+}
+
+fn cyclone_publish(repo: &Path, domain: u16, spec: StreamSpec) -> Result<()> {
+    let status = Command::new(python()?)
+        .arg(script(repo))
+        .args([
+            "pub",
+            "--streams",
+            &spec.streams.to_string(),
+            "--size",
+            &spec.size.to_string(),
+            "--rate",
+            &spec.rate.to_string(),
+            "--count",
+            &spec.count().to_string(),
+        ])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::null())
+        .status()?;
+    if !status.success() {
+        bail!("the Cyclone benchmark publisher failed");
+    }
+    Ok(())
+}
+
 pub async fn dds(repo: &Path, specs: &[StreamSpec]) -> Result<Vec<Outcome>> {
+    const PATHS: usize = 6;
     let mut outcomes = Vec::new();
     for (n, spec) in specs.iter().enumerate() {
-        let domain = 100 + n as u16 * 3;
-        // ours → ours
-        let sub = tokio::spawn(receive_ours(
-            domain,
-            *spec,
-            Duration::from_secs_f64(spec.seconds + 20.0),
-        ));
-        publish_ours(domain, *spec).await?;
-        let (received, seconds, latency_ns) = sub.await??;
-        outcomes.push(Outcome {
-            path: "ours → ours",
-            spec: *spec,
-            received,
-            seconds,
-            latency_ns,
-        });
-        // ours → Cyclone
-        let (child, out) = cyclone_sub(repo, domain + 1, *spec)?;
-        publish_ours(domain + 1, *spec).await?;
-        let (received, seconds, latency_ns) = tokio::task::spawn_blocking({
-            let spec = *spec;
-            move || cyclone_result(child, out, spec)
-        })
-        .await??;
-        outcomes.push(Outcome {
-            path: "ours → Cyclone",
-            spec: *spec,
-            received,
-            seconds,
-            latency_ns,
-        });
-        // Cyclone → Cyclone, the baseline
-        let (child, out) = cyclone_sub(repo, domain + 2, *spec)?;
-        let status = Command::new(python()?)
-            .arg(script(repo))
-            .args([
-                "pub",
-                "--streams",
-                &spec.streams.to_string(),
-                "--size",
-                &spec.size.to_string(),
-                "--rate",
-                &spec.rate.to_string(),
-                "--count",
-                &spec.count().to_string(),
-            ])
-            .env("ROS_DOMAIN_ID", (domain + 2).to_string())
-            .stdout(Stdio::null())
-            .status()?;
-        if !status.success() {
-            bail!("the Cyclone benchmark publisher failed");
-        }
-        let (received, seconds, latency_ns) = cyclone_result(child, out, *spec)?;
-        outcomes.push(Outcome {
-            path: "Cyclone → Cyclone",
-            spec: *spec,
-            received,
-            seconds,
-            latency_ns,
-        });
-        for o in &outcomes[outcomes.len() - 3..] {
-            println!("{}", o.row());
-        }
+        let spec = *spec;
+        let domain = 100 + (n * PATHS) as u16;
+        let ours_limit = Duration::from_secs_f64(spec.seconds + 20.0);
+        let mut measured = |path, (received, seconds, latency_ns)| {
+            let outcome = Outcome {
+                path,
+                spec,
+                received,
+                seconds,
+                latency_ns,
+            };
+            println!("{}", outcome.row());
+            outcomes.push(outcome);
+        };
+
+        let sub = tokio::spawn(receive_ours(domain, spec, ours_limit));
+        publish_ours(domain, spec).await?;
+        measured("ours → ours", sub.await??);
+
+        let (child, out) = cyclone_sub(repo, domain + 1, spec)?;
+        publish_ours(domain + 1, spec).await?;
+        let got = tokio::task::spawn_blocking(move || cyclone_result(child, out, spec)).await??;
+        measured("ours → Cyclone", got);
+
+        let (child, out) = cyclone_sub(repo, domain + 2, spec)?;
+        cyclone_publish(repo, domain + 2, spec)?;
+        measured("Cyclone → Cyclone", cyclone_result(child, out, spec)?);
+
+        let (child, out) = fastdds_sub(domain + 3, spec)?;
+        publish_ours(domain + 3, spec).await?;
+        let got = tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
+        measured("ours → Fast DDS", got);
+
+        let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit));
+        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec)).await??;
+        measured("Fast DDS → ours", sub.await??);
+
+        let (child, out) = fastdds_sub(domain + 5, spec)?;
+        fastdds_publish(domain + 5, spec)?;
+        measured("Fast DDS → Fast DDS", fastdds_result(child, out, spec)?);
         std::io::stdout().flush()?;
     }
     Ok(outcomes)

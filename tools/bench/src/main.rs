@@ -32,7 +32,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Image streams over DDS on loopback: ours→ours, ours→Cyclone, Cyclone→Cyclone.
+    /// Image streams over DDS on loopback: ours, Cyclone DDS and Fast DDS, each way.
     Dds {
         /// Seconds per run.
         #[arg(long, default_value_t = 5.0)]
