@@ -121,6 +121,12 @@ pub const FRAGMENT_SIZE: usize = 1344;
 // on its default settings.
 pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 96 * 1024;
 
+// Pacing of the first transmission of fragmented samples, per participant: at
+// most this many bytes at once (well under a stock Linux socket receive buffer,
+// 208 KiB), then this rate.
+pub const PACING_BURST_BYTES: usize = 128 * 1024;
+pub const PACING_BYTES_PER_SECOND: f64 = 160e6;
+
 /// Convert an interface MTU into the RTPS-message (UDP payload) budget usable
 /// for submessage/fragment packing: `mtu - DATAGRAM_HEADER_OVERHEAD`, floored
 /// so a pathologically small MTU still yields a usable (if tiny) budget. The

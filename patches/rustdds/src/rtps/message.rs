@@ -44,6 +44,16 @@ pub struct Message {
 }
 
 impl Message {
+  /// The serialized size: the RTPS header and every submessage.
+  pub(crate) fn datagram_len(&self) -> usize {
+    RTPS_MESSAGE_HEADER_SIZE
+      + self
+        .submessages
+        .iter()
+        .map(|s| SUBMESSAGE_HEADER_SIZE + s.header.content_length as usize)
+        .sum::<usize>()
+  }
+
   pub fn add_submessage(&mut self, submessage: Submessage) {
     self.submessages.push(submessage);
   }
@@ -67,12 +77,7 @@ impl Message {
     // Capacity hint only: `content_length` already includes the 4-byte payload
     // padding (see `Data::len_serialized`). If it were ever off the `Vec` simply
     // grows, so correctness does not depend on it being exact.
-    let total = RTPS_MESSAGE_HEADER_SIZE
-      + self
-        .submessages
-        .iter()
-        .map(|s| SUBMESSAGE_HEADER_SIZE + s.header.content_length as usize)
-        .sum::<usize>();
+    let total = self.datagram_len();
 
     let mut buf = Vec::with_capacity(total);
     self.header.write_to_stream_with_ctx(endianness, &mut buf)?;

@@ -31,7 +31,8 @@ use crate::{
       DEFAULT_WRITER_MAX_SAMPLES, FALLBACK_MAX_AGGREGATED_DATAGRAM_SIZE, FRAGMENT_SIZE,
       HEARTBEAT_PERIOD_FAST, HEARTBEAT_PERIOD_SLOW, HEARTBEAT_SUBMESSAGE_SERIALIZED_SIZE,
       NACK_RESPONSE_DELAY, NACK_SUPPRESSION_DURATION, REPAIR_BATCH_MAX_BYTES,
-      REPAIR_FRAG_BYTES_PER_ROUND, REPAIR_INTERVAL_DEFAULT, REPAIR_INTERVAL_MAX, REPAIR_INTERVAL_MIN,
+      PACING_BURST_BYTES, PACING_BYTES_PER_SECOND, REPAIR_FRAG_BYTES_PER_ROUND,
+      REPAIR_INTERVAL_DEFAULT, REPAIR_INTERVAL_MAX, REPAIR_INTERVAL_MIN,
     },
     outbound::{SocketId, TrafficClass},
     rtps_reader_proxy::RtpsReaderProxy,
@@ -108,6 +109,12 @@ pub(crate) enum SendProgress {
     cursor: SampleCursor,
     blocked: BTreeSet<SocketId>,
   },
+  /// The participant's pacer holds the next datagram back for `wait`; `cursor`
+  /// is where to resume.
+  Paced {
+    cursor: SampleCursor,
+    wait: std::time::Duration,
+  },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,6 +123,49 @@ pub(crate) enum TimedEvent {
   CacheCleaning,
   SendRepairData { to_reader: GUID },
   SendRepairFrags { to_reader: GUID },
+  /// Resume a push that the pacer held back.
+  ResumePush,
+}
+
+/// Paces the first transmission of fragmented samples: a token bucket of
+/// `PACING_BURST_BYTES`, refilled at `PACING_BYTES_PER_SECOND`. Without it a
+/// large sample leaves in one burst of datagrams, and a reader on a stock
+/// socket receive buffer (Linux: 208 KiB) loses most of it and must have it
+/// repaired, while the writer's history moves on.
+struct Pacer {
+  tokens: f64,
+  last: std::time::Instant,
+}
+
+impl Pacer {
+  /// None when `bytes` may go now, else how long until they may.
+  fn take(&mut self, bytes: usize) -> Option<std::time::Duration> {
+    let capacity = PACING_BURST_BYTES as f64;
+    let now = std::time::Instant::now();
+    self.tokens = (self.tokens
+      + now.duration_since(self.last).as_secs_f64() * PACING_BYTES_PER_SECOND)
+      .min(capacity);
+    self.last = now;
+    // A datagram larger than the bucket goes once the bucket is full.
+    let needed = (bytes as f64).min(capacity);
+    if self.tokens >= needed {
+      self.tokens -= bytes as f64;
+      None
+    } else {
+      Some(std::time::Duration::from_secs_f64(
+        (needed - self.tokens) / PACING_BYTES_PER_SECOND,
+      ))
+    }
+  }
+}
+
+thread_local! {
+  // Every writer of a participant runs on its event-loop thread, so this paces
+  // the participant's writers together.
+  static PACER: std::cell::RefCell<Pacer> = std::cell::RefCell::new(Pacer {
+    tokens: PACING_BURST_BYTES as f64,
+    last: std::time::Instant::now(),
+  });
 }
 
 // This is used to construct an actual Writer.
@@ -250,6 +300,8 @@ pub(crate) struct Writer {
   /// WouldBlock. Drained by the event loop, which enqueues this writer on those
   /// sockets' round-robin queues and arms write readiness.
   blocked_sockets: BTreeSet<SocketId>,
+  /// A `TimedEvent::ResumePush` is pending for a push the pacer held back.
+  push_resume_scheduled: bool,
 
   /// Contains timer that needs to be set to timeout with duration of
   /// self.heartbeat_period timed_event_handler sends notification when timer
@@ -357,6 +409,7 @@ impl Writer {
       last_sent: SequenceNumber::zero(),
       sample_cursor: SampleCursor::Fresh,
       blocked_sockets: BTreeSet::new(),
+      push_resume_scheduled: false,
       timed_event_timer,
       like_stateless: i.like_stateless,
       qos_policies: i.qos_policies,
@@ -541,6 +594,10 @@ impl Writer {
           self.schedule_repair_frags(reader_guid, self.repair_interval());
         }
       } // SendRepairFrags
+      TimedEvent::ResumePush => {
+        self.push_resume_scheduled = false;
+        self.process_pending();
+      }
     } // match
   } // fn
 
@@ -908,6 +965,14 @@ impl Writer {
             self.send_buffer.set_sent_frontier(sequence_number);
             self.mark_change_sent_to_all_readers(sequence_number);
           }
+          SendProgress::Paced { cursor, wait } => {
+            self.sample_cursor = cursor;
+            if !self.push_resume_scheduled {
+              self.push_resume_scheduled = true;
+              self.schedule_timed_event(wait, TimedEvent::ResumePush);
+            }
+            return;
+          }
         }
       } else {
         // Send Heartbeat only (control).
@@ -1011,7 +1076,19 @@ impl Writer {
 
     // Send the messages, either to all readers or just one, stopping at the
     // first message that a socket could not accept.
+    let copies = target_reader_opt.map_or(self.readers.len().max(1), |_| 1);
     for (resume_cursor, msg) in messages_to_send {
+      if fragmentation_needed && class == TrafficClass::Bulk {
+        if let Some(wait) = PACER.with(|p| p.borrow_mut().take(msg.datagram_len() * copies)) {
+          return (
+            fragmentation_needed,
+            SendProgress::Paced {
+              cursor: resume_cursor,
+              wait,
+            },
+          );
+        }
+      }
       let blocked = match target_reader_opt {
         None => self.send_message_to_readers(
           DeliveryMode::Multicast,
@@ -2623,6 +2700,26 @@ mod tests {
 
   use super::frags_per_datafrag;
 
+  // The pacer lets a full bucket go at once, then holds the next datagram back
+  // for as long as the rate takes to earn it.
+  #[test]
+  fn pacer_lets_a_burst_go_then_holds_to_the_rate() {
+    use super::{Pacer, PACING_BURST_BYTES, PACING_BYTES_PER_SECOND};
+    let mut pacer = Pacer {
+      tokens: PACING_BURST_BYTES as f64,
+      last: std::time::Instant::now(),
+    };
+    let datagram = 64 * 1024;
+    let mut sent = 0;
+    while pacer.take(datagram).is_none() {
+      sent += datagram;
+    }
+    assert_eq!(sent, PACING_BURST_BYTES);
+    let wait = pacer.take(datagram).expect("the bucket is empty");
+    let earn = datagram as f64 / PACING_BYTES_PER_SECOND;
+    assert!(wait.as_secs_f64() <= earn && wait.as_secs_f64() > earn * 0.5, "{wait:?}");
+  }
+
   // At a 1500-byte-MTU budget, a two-fragment "1 KB" sample (its serialized form
   // is slightly over the 1024-byte fragment size) packs BOTH fragments into one
   // DATAFRAG submessage, so it goes out in a single datagram instead of two.
@@ -2922,7 +3019,7 @@ mod tests {
               let to_reader = match event {
                 TimedEvent::SendRepairData { to_reader }
                 | TimedEvent::SendRepairFrags { to_reader } => Some(to_reader),
-                TimedEvent::Heartbeat | TimedEvent::CacheCleaning => None,
+                TimedEvent::Heartbeat | TimedEvent::CacheCleaning | TimedEvent::ResumePush => None,
               };
               if to_reader == Some(self.reader_guid) {
                 found.push(event);
