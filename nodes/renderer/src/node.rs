@@ -190,6 +190,9 @@ impl Drawing {
             std::pin::pin!(inputs.meshes.async_stream()),
         );
         let mut queued: VecDeque<(DeformedMesh, Pose)> = VecDeque::new();
+        // Meshes and the topology are separate topics, in no order to each other: meshes that
+        // come before the first topology wait for it.
+        let mut early: VecDeque<DeformedMesh> = VecDeque::new();
         let mut late = 0usize;
         let shutdown = node.shutdown().clone();
         loop {
@@ -203,6 +206,9 @@ impl Drawing {
                         Some(Ok((t, _))) if self.take_topology(&node, &t) => {
                             late += queued.len();
                             queued.clear();
+                            for mesh in early.drain(..) {
+                                enqueue(&node, self.body.as_ref(), mesh, &mut queued);
+                            }
                         }
                         Some(Ok(_)) => {}
                         Some(Err(e)) => node.warn(format!("dropped an unreadable topology: {e:?}")),
@@ -211,6 +217,14 @@ impl Drawing {
                     continue;
                 }
                 mesh = meshes.next(), if idle => match mesh {
+                    Some(Ok((mesh, _))) if self.body.is_none() => {
+                        if early.len() == EARLY_MESHES {
+                            early.pop_front();
+                            late += 1;
+                        }
+                        early.push_back(mesh);
+                        continue;
+                    }
                     Some(Ok((mesh, _))) => enqueue(&node, self.body.as_ref(), mesh, &mut queued),
                     Some(Err(e)) => node.warn(format!("dropped an unreadable mesh: {e:?}")),
                     None => {}
@@ -358,6 +372,9 @@ impl View {
         Ok(())
     }
 }
+
+/// How many meshes that came before any topology wait for it (the newest are kept).
+const EARLY_MESHES: usize = 32;
 
 /// Queues a mesh with its pose when it fits the body; says why not when it does not.
 fn enqueue(
