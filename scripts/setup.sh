@@ -211,9 +211,10 @@ debian_packages() {
 # (ddsperf), and the native Fast DDS peer the interop tests run, built from its one source file.
 debian_packages libfastrtps-dev cyclonedds-tools g++
 PEER_SRC="$(dirname "$0")/../tests/interop/fastdds_peer.cpp"
-FASTDDS_PEER="$CACHE/fastdds-peer-$(sha256sum "$PEER_SRC" | cut -c1-12)/fastdds_peer"
+FASTDDS_VERSION=$(dpkg-query -W -f='${Version}' libfastrtps-dev)
+FASTDDS_PEER="$CACHE/fastdds-peer-$({ cat "$PEER_SRC"; echo "$FASTDDS_VERSION"; } | sha256sum | cut -c1-12)/fastdds_peer"
 if [ ! -x "$FASTDDS_PEER" ]; then
-  say "building the Fast DDS peer ($(dpkg-query -W -f='${Version}' libfastrtps-dev))"
+  say "building the Fast DDS peer (Fast DDS $FASTDDS_VERSION)"
   rm -rf "$CACHE"/fastdds-peer-*; mkdir -p "$(dirname "$FASTDDS_PEER")"
   g++ -O2 -std=c++17 -Wall -o "$FASTDDS_PEER.tmp" "$PEER_SRC" -lfastrtps -lfastcdr >&2
   mv "$FASTDDS_PEER.tmp" "$FASTDDS_PEER"

@@ -50,7 +50,8 @@ fn foxglove_gets_images_tf_the_marker_and_joint_states_it_can_decode() {
     };
     let topics = [
         "/joint_states",
-        "/tf",
+        // Twenty: the generator and the renderer both send /tf, in no order to each other.
+        "/tf=20",
         "/robot_description",
         "/avatar/marker",
         "/camera/front/image_raw",

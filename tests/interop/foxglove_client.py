@@ -1,9 +1,10 @@
 """A Foxglove WebSocket client, speaking the protocol the Foxglove app speaks (foxglove.sdk.v1,
 the ws-protocol's v1 framing): connects to the server at argv[1], subscribes to each topic
-named after argv[2] as the server advertises it, and decodes every message it receives with
-mcap_ros2's decoder built from the schema advertised for its channel, as the app builds its
-own. Prints one JSON line {topic, schemaName, log_time, value} per message, until it has
-argv[2] of every topic, or exits 1 after 60 s saying which it is short of."""
+named after argv[2] (TOPIC or TOPIC=COUNT) as the server advertises it, and decodes every
+message it receives with mcap_ros2's decoder built from the schema advertised for its channel,
+as the app builds its own. Prints one JSON line {topic, schemaName, log_time, value} per
+message, until it has argv[2] (or the topic's COUNT) of every topic, or exits 1 after 60 s
+saying which it is short of."""
 import asyncio
 import json
 import struct
@@ -18,21 +19,20 @@ from ros_types import plain_mcap
 MESSAGE_DATA = 0x01
 
 
-async def listen(url, count, topics):
-    got = {topic: 0 for topic in topics}
+async def listen(url, wanted, got):
     subscribed, decoders = {}, {}
     factory = DecoderFactory()
     async with websockets.connect(url, subprotocols=['foxglove.sdk.v1'], max_size=None) as ws:
-        while any(n < count for n in got.values()):
+        while any(got[topic] < n for topic, n in wanted.items()):
             frame = await ws.recv()
             if isinstance(frame, str):
                 message = json.loads(frame)
                 if message['op'] != 'advertise':
                     continue
-                wanted = [c for c in message['channels'] if c['topic'] in got]
-                for channel in wanted:
+                ours = [c for c in message['channels'] if c['topic'] in got]
+                for channel in ours:
                     subscribed[len(subscribed) + 1] = channel
-                requests = [{'id': i, 'channelId': c['id']} for i, c in subscribed.items() if c in wanted]
+                requests = [{'id': i, 'channelId': c['id']} for i, c in subscribed.items() if c in ours]
                 if requests:
                     await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': requests}))
                 continue
@@ -45,7 +45,7 @@ async def listen(url, count, topics):
                                 encoding=channel['schemaEncoding'], data=channel['schema'].encode())
                 decoders[subscription] = factory.decoder_for(channel['encoding'], schema)
             topic = channel['topic']
-            if got[topic] < count:
+            if got[topic] < wanted[topic]:
                 got[topic] += 1
                 value = plain_mcap(decoders[subscription](frame[13:]))
                 print(json.dumps({'topic': topic, 'schemaName': channel['schemaName'],
@@ -54,11 +54,16 @@ async def listen(url, count, topics):
 
 
 async def main():
-    url, count, topics = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+    url, count = sys.argv[1], int(sys.argv[2])
+    wanted = {}
+    for spec in sys.argv[3:]:
+        topic, _, n = spec.partition('=')
+        wanted[topic] = int(n) if n else count
+    got = {topic: 0 for topic in wanted}
     try:
-        await asyncio.wait_for(listen(url, count, topics), 60)
+        await asyncio.wait_for(listen(url, wanted, got), 60)
     except asyncio.TimeoutError:
-        sys.exit(f'not {count} messages of each of {topics} within 60 s')
+        sys.exit(f'within 60 s, of {wanted} only {got}')
 
 
 asyncio.run(main())
