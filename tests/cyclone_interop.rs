@@ -14,7 +14,6 @@ use a2v_msgs::sensor_msgs::{Image, JointState};
 use a2v_msgs::tf2_msgs::TFMessage;
 use a2v_msgs::Message;
 use common::*;
-use futures::StreamExt;
 use sha2::{Digest, Sha256};
 
 fn image_as_cyclone_reports(image: &Image) -> serde_json::Value {
@@ -86,25 +85,8 @@ async fn we_receive_what_a_cyclone_publisher_sends() {
         }
         writeln!(stdin, "{}", serde_json::json!({"topic": "/camera/front/image_raw", "type": Image::TYPE_NAME, "value": image(3, 512)})).unwrap();
     }
-    let got_js: Vec<JointState> = tokio::time::timeout(
-        Duration::from_secs(30),
-        js_sub
-            .async_stream()
-            .take(5)
-            .map(|r| r.unwrap().0)
-            .collect(),
-    )
-    .await
-    .expect("five joint states from Cyclone");
-    let got_img = tokio::time::timeout(
-        Duration::from_secs(30),
-        std::pin::pin!(img_sub.async_stream()).next(),
-    )
-    .await
-    .expect("an image from Cyclone")
-    .unwrap()
-    .unwrap()
-    .0;
+    let got_js = next_messages(&js_sub, 5).await;
+    let got_img = next_messages(&img_sub, 1).await.remove(0);
     assert_eq!(got_js, (0..5).map(joint_state).collect::<Vec<_>>());
     assert!(
         got_img == image(3, 512),

@@ -9,14 +9,13 @@ use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdout, Command, Stdio};
 use std::time::Duration;
 
-use a2v_graph::{qos, Subscription};
+use a2v_graph::qos;
 use a2v_msgs::action2video_msgs::{ActionCommand, DeformedMesh, MotionClipInfo};
 use a2v_msgs::sensor_msgs::{Image, JointState};
 use a2v_msgs::std_msgs::Header;
 use a2v_msgs::tf2_msgs::TFMessage;
 use a2v_msgs::{from_cdr, to_cdr, Message};
 use common::*;
-use futures::StreamExt;
 
 fn peer(domain: u16) -> Command {
     let path = std::env::var("A2V_FASTDDS_PEER").expect(
@@ -82,16 +81,6 @@ fn from_hex(hex: &str) -> Vec<u8> {
 
 fn to_hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-async fn first<M: Message>(subscription: &Subscription<M>) -> M {
-    let mut stream = std::pin::pin!(subscription.async_stream());
-    tokio::time::timeout(Duration::from_secs(30), stream.next())
-        .await
-        .expect("a sample from Fast DDS")
-        .unwrap()
-        .unwrap()
-        .0
 }
 
 fn decoded<M: Message>(samples: &[(String, Vec<u8>)], topic: &str) -> Vec<M> {
@@ -279,19 +268,9 @@ async fn we_receive_what_a_fastdds_publisher_sends() {
         );
         send("/a2v/command", ActionCommand::TYPE_NAME, to_cdr(&command));
     }
-    let limit = Duration::from_secs(30);
-    let got_js: Vec<JointState> = tokio::time::timeout(
-        limit,
-        js_sub
-            .async_stream()
-            .take(5)
-            .map(|r| r.unwrap().0)
-            .collect(),
-    )
-    .await
-    .expect("five joint states from Fast DDS");
-    let got_img = first(&img_sub).await;
-    let got_command = first(&command_sub).await;
+    let got_js = next_messages(&js_sub, 5).await;
+    let got_img = next_messages(&img_sub, 1).await.remove(0);
+    let got_command = next_messages(&command_sub, 1).await.remove(0);
     assert_eq!(got_js, (0..5).map(joint_state).collect::<Vec<_>>());
     assert!(
         got_img == image(3, 512),

@@ -259,3 +259,19 @@ pub fn wait_with_timeout(child: &mut Child, limit: Duration) -> Option<std::proc
     }
     None
 }
+
+/// The next `count` messages of `subscription`, within 30 s.
+pub async fn next_messages<M: a2v_msgs::Message>(
+    subscription: &a2v_graph::Subscription<M>,
+    count: usize,
+) -> Vec<M> {
+    use futures::StreamExt;
+    let messages = subscription
+        .async_stream()
+        .take(count)
+        .map(|r| r.expect("a readable message").0)
+        .collect();
+    tokio::time::timeout(Duration::from_secs(30), messages)
+        .await
+        .unwrap_or_else(|_| panic!("{count} messages within 30 s"))
+}

@@ -269,6 +269,18 @@ int subscribe(const std::vector<std::string>& specs, long count, double timeout,
   return complete ? 0 : 3;
 }
 
+// Whether a reader matches `writer` within `timeout` seconds.
+bool wait_for_reader(DataWriter* writer, double timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+  PublicationMatchedStatus status;
+  while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+         status.current_count == 0) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
 int publish(double timeout) {
   DomainParticipant* participant = localhost_participant();
   if (!participant) return 2;
@@ -297,16 +309,10 @@ int publish(double timeout) {
     }
     messages.emplace_back(writer, std::move(raw));
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   for (const auto& [name, writer] : writers) {
-    PublicationMatchedStatus status;
-    while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
-           status.current_count == 0) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        std::cerr << "no subscriber matched " << name << '\n';
-        return 2;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (!wait_for_reader(writer, timeout)) {
+      std::cerr << "no subscriber matched " << name << '\n';
+      return 2;
     }
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the reader's side of matching
@@ -372,16 +378,10 @@ int publish_images(long streams, uint32_t size, double rate, long count, double 
     writers.push_back(publisher->create_datawriter(
         ros_topic(participant, "/bench/image_" + std::to_string(k), "sensor_msgs::msg::dds_::Image_"),
         qos));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
   for (auto* writer : writers) {
-    PublicationMatchedStatus status;
-    while (writer->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
-           status.current_count == 0) {
-      if (std::chrono::steady_clock::now() > deadline) {
-        std::cerr << "no subscriber matched the benchmark streams\n";
-        return 2;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (!wait_for_reader(writer, timeout)) {
+      std::cerr << "no subscriber matched the benchmark streams\n";
+      return 2;
     }
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
