@@ -3,9 +3,9 @@
 //! none of them, so the participant is built here and handed to it.
 //!
 //! This project's default range is LOCALHOST (rclcpp's is SUBNET): nothing it runs sends a
-//! packet off the machine unless a user asks for SUBNET.
+//! packet off the machine unless a user asks for SUBNET or names static peers.
 
-use std::net::{IpAddr, Ipv4Addr};
+use std::net::{IpAddr, Ipv4Addr, ToSocketAddrs as _};
 
 use anyhow::{bail, Context as _, Result};
 use rustdds::{DomainParticipant, DomainParticipantBuilder};
@@ -73,27 +73,29 @@ impl Discovery {
         })
     }
 
-    /// A DDS participant configured as these settings say.
+    /// A DDS participant configured as these settings say. As rmw does: LOCALHOST with
+    /// static peers discovers this host and those peers by unicast only (no multicast), and
+    /// then uses every interface, since the peers answer to the addresses it advertises;
+    /// SUBNET adds them to multicast; OFF ignores them.
     pub fn participant(&self) -> Result<DomainParticipant> {
-        if !self.static_peers.is_empty() {
-            // RustDDS sends SPDP announcements only to multicast and to this host's
-            // well-known ports; it has no API to add unicast peers. Refuse rather than
-            // silently ignore a setting the user relies on.
-            bail!(
-                "ROS_STATIC_PEERS={:?} is set, but the RustDDS transport cannot announce to static \
-                 peers yet; unset it, or use ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET",
-                self.static_peers.join(";")
-            );
-        }
         let builder = DomainParticipantBuilder::new(self.domain_id)
             .socket_receive_buffer_size(self.receive_buffer);
         let loopback = [IpAddr::V4(Ipv4Addr::LOCALHOST)];
+        let peers = self.resolve_static_peers()?;
         let builder = match self.range {
-            DiscoveryRange::Localhost => builder.with_only_networks(loopback),
-            DiscoveryRange::Subnet => builder,
-            DiscoveryRange::Off => builder
-                .with_only_networks(loopback)
-                .same_host_loopback(false),
+            DiscoveryRange::Localhost if peers.is_empty() => builder.with_only_networks(loopback),
+            DiscoveryRange::Localhost => builder.multicast(false).with_static_peers(peers),
+            DiscoveryRange::Subnet => builder.with_static_peers(peers),
+            DiscoveryRange::Off => {
+                if !peers.is_empty() {
+                    let msg = "ROS_STATIC_PEERS is ignored: ROS_AUTOMATIC_DISCOVERY_RANGE=OFF \
+                               turns discovery off";
+                    crate::logging::to_stderr(crate::LogLevel::Warn, "a2v.discovery", msg);
+                }
+                builder
+                    .with_only_networks(loopback)
+                    .same_host_loopback(false)
+            }
         };
         builder.build().with_context(|| {
             format!(
@@ -101,6 +103,21 @@ impl Discovery {
                 self.domain_id
             )
         })
+    }
+
+    /// Each static peer's IPv4 address: as written, or the first its host name resolves to.
+    fn resolve_static_peers(&self) -> Result<Vec<IpAddr>> {
+        self.static_peers
+            .iter()
+            .map(|peer| {
+                let resolved = (peer.as_str(), 0)
+                    .to_socket_addrs()
+                    .with_context(|| format!("ROS_STATIC_PEERS: cannot resolve {peer:?}"))?
+                    .map(|a| a.ip())
+                    .find(IpAddr::is_ipv4);
+                resolved.with_context(|| format!("ROS_STATIC_PEERS: {peer:?} has no IPv4 address"))
+            })
+            .collect()
     }
 }
 
@@ -133,6 +150,13 @@ mod tests {
         assert_eq!(d.domain_id, 42);
         assert_eq!(d.range, DiscoveryRange::Subnet);
         assert_eq!(d.static_peers, ["10.0.0.2", "host-b"]);
+    }
+
+    #[test]
+    fn static_peers_resolve_to_ipv4_addresses() {
+        let d = parse(&[("ROS_STATIC_PEERS", "10.0.0.2; localhost")]).unwrap();
+        let ips = d.resolve_static_peers().unwrap();
+        assert_eq!(ips, [IpAddr::from([10, 0, 0, 2]), IpAddr::from([127, 0, 0, 1])]);
     }
 
     #[test]

@@ -192,17 +192,18 @@ impl Node {
     }
 
     /// Waits until `publisher` has `count` subscribers (this process's, and DDS readers of
-    /// others), or `limit` passes or shutdown is requested (false): a volatile reader only gets
-    /// what is sent after it matched.
+    /// others), or `limit` passes (`Duration::MAX`: never) or shutdown is requested (false): a
+    /// volatile reader only gets what is sent after it matched.
     pub async fn wait_for_subscribers<M: Message>(
         &self,
         publisher: &Publisher<M>,
         count: usize,
         limit: std::time::Duration,
     ) -> bool {
-        let deadline = tokio::time::Instant::now() + limit;
+        let deadline = tokio::time::Instant::now().checked_add(limit);
         while publisher.subscription_count() < count {
-            if tokio::time::Instant::now() >= deadline || self.shutdown.is_triggered() {
+            let late = deadline.is_some_and(|d| tokio::time::Instant::now() >= d);
+            if late || self.shutdown.is_triggered() {
                 return false;
             }
             tokio::time::sleep(std::time::Duration::from_millis(20)).await;

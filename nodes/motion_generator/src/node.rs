@@ -56,6 +56,10 @@ a2v_graph::node_config! {
         /// sending the next, 2 sends the next as soon as the one before this one is back (the
         /// next is deformed while this one renders; the renderer must then draw every mesh).
         pace_window: usize = 1, range(1, 16),
+        /// Subscribers of joint_states to wait for before the first frame, as `ros2 topic pub
+        /// --wait-matching-subscriptions`: the nodes of other hosts, which no launcher here
+        /// counts (0: start at once).
+        wait_matching_subscriptions: usize = 0, range(0, 1000),
         /// Seconds to stay after the last clip (loop false), so that what is downstream
         /// finishes.
         linger: f64 = 1.0, range(0.0, 3600.0),
@@ -152,6 +156,16 @@ impl Generator {
         commands: a2v_graph::Subscription<ActionCommand>,
     ) -> Result<()> {
         let mut commands = std::pin::pin!(commands.async_stream());
+        let want = self.config.wait_matching_subscriptions;
+        if want > 0 {
+            node.info(format!("waiting for {want} subscribers of joint_states"));
+            if !node
+                .wait_for_subscribers(&self.out.joints, want, Duration::MAX)
+                .await
+            {
+                return Ok(());
+            }
+        }
         node.info(format!(
             "streaming '{}' at {} Hz; valid actions: {}",
             self.stream.clip().spec.action,

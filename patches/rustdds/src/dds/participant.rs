@@ -37,7 +37,7 @@ use crate::{
     discovery_db::DiscoveryDB,
     sedp_messages::{DiscoveredReaderData, DiscoveredTopicData, DiscoveredWriterData},
   },
-  network::{constant::*, udp_listener::UDPListener},
+  network::{constant::*, udp_listener::UDPListener, util::SpdpPeers},
   polling::{
     ready_channel, wake_channel, wake_channel_unbounded, LoopWaker, ReadySender, WakeReceiver,
     WakeSender, WakeUnboundedSender,
@@ -77,6 +77,8 @@ pub struct DomainParticipantBuilder {
                                        * and multicast setup */
 
   same_host_loopback: bool, // prefer loopback for same-host peers + localhost SPDP discovery peers
+  static_peers: Vec<IpAddr>, // hosts SPDP is also sent to by unicast
+  multicast: bool,           // join and send to the multicast groups
 
   socket_receive_buffer_size: usize,
   socket_send_buffer_size: usize,
@@ -93,6 +95,8 @@ impl DomainParticipantBuilder {
       domain_id,
       only_networks: None,
       same_host_loopback: true,
+      static_peers: Vec::new(),
+      multicast: true,
       socket_receive_buffer_size: Self::DEFAULT_SOCKET_RECEIVE_BUFFER_SIZE,
       socket_send_buffer_size: Self::DEFAULT_SOCKET_SEND_BUFFER_SIZE,
       #[cfg(feature = "security")]
@@ -126,6 +130,25 @@ impl DomainParticipantBuilder {
   /// `src/rtps/loopback_same_host_design.md`.
   pub fn same_host_loopback(mut self, enabled: bool) -> Self {
     self.same_host_loopback = enabled;
+    self
+  }
+
+  /// Hosts to announce this participant to by unicast, at each one's
+  /// well-known SPDP ports (as Fast DDS's initial peers and ROS 2's
+  /// `ROS_STATIC_PEERS`): peers that multicast does not reach, on another
+  /// subnet or where multicast is off. They answer to the unicast locators
+  /// this participant advertises, so those must be reachable from them.
+  pub fn with_static_peers(mut self, peers: impl IntoIterator<Item = impl Into<IpAddr>>) -> Self {
+    self.static_peers = peers.into_iter().map(Into::into).collect();
+    self
+  }
+
+  /// Enable/disable multicast (default: enabled). Disabled, the participant
+  /// joins no multicast group and sends no multicast: it discovers and is
+  /// discovered by unicast only, through the localhost SPDP peers and its
+  /// static peers.
+  pub fn multicast(mut self, enabled: bool) -> Self {
+    self.multicast = enabled;
     self
   }
 
@@ -343,7 +366,11 @@ impl DomainParticipantBuilder {
       self.socket_receive_buffer_size,
       self.socket_send_buffer_size,
       self.only_networks,
-      self.same_host_loopback,
+      SpdpPeers {
+        same_host_loopback: self.same_host_loopback,
+        static_peers: self.static_peers,
+        multicast: self.multicast,
+      },
       dp_waker,
       discovery_sample_sender,
     )?;
@@ -976,7 +1003,7 @@ impl DomainParticipantDisc {
     socket_receive_buffer_size: usize,
     socket_send_buffer_size: usize,
     only_networks: Option<Vec<IpAddr>>,
-    same_host_loopback: bool,
+    spdp_peers: SpdpPeers,
     dp_waker: LoopWaker,
     discovery_sample_sender: ReadySender<mio1::Token>,
   ) -> CreateResult<Self> {
@@ -993,7 +1020,7 @@ impl DomainParticipantDisc {
       socket_receive_buffer_size,
       socket_send_buffer_size,
       only_networks,
-      same_host_loopback,
+      spdp_peers,
       dp_waker,
       discovery_sample_sender,
     )?;
@@ -1235,7 +1262,7 @@ impl DomainParticipantInner {
     socket_receive_buffer_size: usize,
     socket_send_buffer_size: usize,
     only_networks: Option<Vec<IpAddr>>,
-    same_host_loopback: bool,
+    spdp_peers: SpdpPeers,
     dp_waker: LoopWaker,
     discovery_sample_sender: ReadySender<mio1::Token>,
   ) -> CreateResult<Self> {
@@ -1246,17 +1273,19 @@ impl DomainParticipantInner {
 
     let mut listeners = HashMap::new();
 
-    match UDPListener::new_multicast_with_buf_size(
-      "0.0.0.0",
-      spdp_well_known_multicast_port(domain_id),
-      Ipv4Addr::new(239, 255, 0, 1),
-      socket_receive_buffer_size,
-      only_networks.as_deref(),
-    ) {
-      Ok(l) => {
-        listeners.insert(DISCOVERY_MUL_LISTENER_TOKEN, l);
+    if spdp_peers.multicast {
+      match UDPListener::new_multicast_with_buf_size(
+        "0.0.0.0",
+        spdp_well_known_multicast_port(domain_id),
+        Ipv4Addr::new(239, 255, 0, 1),
+        socket_receive_buffer_size,
+        only_networks.as_deref(),
+      ) {
+        Ok(l) => {
+          listeners.insert(DISCOVERY_MUL_LISTENER_TOKEN, l);
+        }
+        Err(e) => warn!("Cannot get multicast discovery listener: {e:?}"),
       }
-      Err(e) => warn!("Cannot get multicast discovery listener: {e:?}"),
     }
 
     let mut participant_id = 0;
@@ -1288,17 +1317,19 @@ impl DomainParticipantInner {
 
     // Now the user traffic listeners
 
-    match UDPListener::new_multicast_with_buf_size(
-      "0.0.0.0",
-      user_traffic_multicast_port(domain_id),
-      Ipv4Addr::new(239, 255, 0, 1),
-      socket_receive_buffer_size,
-      only_networks.as_deref(),
-    ) {
-      Ok(l) => {
-        listeners.insert(USER_TRAFFIC_MUL_LISTENER_TOKEN, l);
+    if spdp_peers.multicast {
+      match UDPListener::new_multicast_with_buf_size(
+        "0.0.0.0",
+        user_traffic_multicast_port(domain_id),
+        Ipv4Addr::new(239, 255, 0, 1),
+        socket_receive_buffer_size,
+        only_networks.as_deref(),
+      ) {
+        Ok(l) => {
+          listeners.insert(USER_TRAFFIC_MUL_LISTENER_TOKEN, l);
+        }
+        Err(e) => warn!("Cannot get multicast user traffic listener: {e:?}"),
       }
-      Err(e) => warn!("Cannot get multicast user traffic listener: {e:?}"),
     }
 
     let user_traffic_listener = UDPListener::new_unicast_with_buf_size(
@@ -1411,7 +1442,7 @@ impl DomainParticipantInner {
           security_plugins_clone,
           only_networks_for_ev_loop,
           socket_send_buffer_size,
-          same_host_loopback,
+          spdp_peers,
           reader_ready_rx,
           writer_ready_rx,
           dp_waker,

@@ -177,6 +177,40 @@ pub fn localhost_spdp_peer_locators(
     .collect()
 }
 
+/// Where a participant sends its SPDP announcements besides its matched SPDP
+/// readers, and whether it uses multicast at all.
+#[derive(Clone, Debug)]
+pub(crate) struct SpdpPeers {
+  /// Announce to the localhost SPDP peers (see [`localhost_spdp_peer_locators`]).
+  pub same_host_loopback: bool,
+  /// Hosts announced to by unicast, as Fast DDS's initial peers and ROS 2's
+  /// `ROS_STATIC_PEERS`: each one's well-known SPDP unicast ports.
+  pub static_peers: Vec<IpAddr>,
+  /// Join and send to the multicast groups; without it discovery is unicast
+  /// only, to the peers above.
+  pub multicast: bool,
+}
+
+impl SpdpPeers {
+  /// The fixed unicast destinations of the SPDP writer: `slots` participant
+  /// ids on each host.
+  pub fn destinations(&self, domain_id: u16, own_participant_id: u16, slots: u16) -> Vec<Locator> {
+    let mut locators = Vec::new();
+    if self.same_host_loopback {
+      locators = localhost_spdp_peer_locators(domain_id, own_participant_id, slots);
+    }
+    for ip in &self.static_peers {
+      locators.extend((0..slots).map(|pid| {
+        Locator::from(SocketAddr::new(
+          *ip,
+          crate::network::constant::spdp_well_known_unicast_port(domain_id, pid),
+        ))
+      }));
+    }
+    locators
+  }
+}
+
 pub fn get_local_unicast_locators_filtered(
   port: u16,
   only_networks: Option<&[IpAddr]>,
@@ -291,7 +325,7 @@ mod tests {
 
   use super::{
     build_ifindex_map_inner, get_local_multicast_ip_addrs_inner, get_local_unicast_locators_inner,
-    localhost_spdp_peer_locators, path_mtu_payload_for_peer, IfAddr, InterfaceSelector,
+    localhost_spdp_peer_locators, path_mtu_payload_for_peer, IfAddr, InterfaceSelector, SpdpPeers,
   };
   use crate::{
     network::constant::spdp_well_known_unicast_port,
@@ -380,6 +414,28 @@ mod tests {
       ips.is_empty(),
       "blank iface list should result in empty list of ips"
     );
+  }
+
+  #[test]
+  fn spdp_peers_announce_to_every_slot_of_each_static_peer() {
+    let peers = SpdpPeers {
+      same_host_loopback: true,
+      static_peers: vec![v4(10, 0, 0, 2), v4(10, 0, 0, 3)],
+      multicast: false,
+    };
+    let dests = peers.destinations(0, 1, 4);
+    // Three localhost slots (not our own), then four for each peer.
+    assert_eq!(dests.len(), 3 + 2 * 4);
+    let addr = |l: &Locator| SocketAddr::from(*l);
+    let peer_ports: Vec<u16> = dests[3..7].iter().map(|l| addr(l).port()).collect();
+    assert_eq!(peer_ports, [7410, 7412, 7414, 7416]);
+    assert_eq!(addr(&dests[7]).ip(), v4(10, 0, 0, 3));
+    let none = SpdpPeers {
+      same_host_loopback: false,
+      static_peers: vec![],
+      multicast: true,
+    };
+    assert!(none.destinations(0, 0, 4).is_empty());
   }
 
   #[test]

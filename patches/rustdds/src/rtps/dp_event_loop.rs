@@ -27,7 +27,7 @@ use crate::{
     constant::SPDP_LOCALHOST_PEER_COUNT,
     udp_listener::UDPListener,
     udp_sender::UDPSender,
-    util::{local_interface_table, localhost_spdp_peer_locators, IfAddr},
+    util::{local_interface_table, IfAddr, SpdpPeers},
   },
   polling::{
     new_shared_timer, timeout_until, wake_channel, LoopWaker, ReadyReceiver, SharedTimer,
@@ -140,6 +140,8 @@ pub struct DPEventLoop {
   // route same-host peers over loopback. See
   // `src/rtps/loopback_same_host_design.md`.
   same_host_loopback: bool,
+  // Where SPDP goes besides matched readers: the localhost and static peers.
+  spdp_peers: SpdpPeers,
 }
 
 impl DPEventLoop {
@@ -163,7 +165,7 @@ impl DPEventLoop {
     security_plugins_opt: Option<SecurityPluginsHandle>,
     only_networks: Option<Arc<[IpAddr]>>,
     socket_send_buffer_size: usize,
-    same_host_loopback: bool,
+    spdp_peers: SpdpPeers,
     reader_ready: ReadyReceiver<EntityId>,
     writer_ready: ReadyReceiver<EntityId>,
     waker: LoopWaker,
@@ -212,7 +214,16 @@ impl DPEventLoop {
 
     // port number 0 means OS chooses an available port number.
     let udp_sender = try_init!(
-      UDPSender::new_with_networks(0, only_networks.as_deref(), socket_send_buffer_size),
+      UDPSender::new_with_networks(
+        0,
+        // No multicast interfaces: no multicast sockets.
+        if spdp_peers.multicast {
+          only_networks.as_deref()
+        } else {
+          Some(&[])
+        },
+        socket_send_buffer_size
+      ),
       "UDPSender construction fail"
     );
 
@@ -256,7 +267,8 @@ impl DPEventLoop {
       discovery_update_notification_receiver,
       participant_status_sender,
       discovery_command_sender,
-      same_host_loopback,
+      same_host_loopback: spdp_peers.same_host_loopback,
+      spdp_peers,
     })
   }
 
@@ -1116,11 +1128,10 @@ impl DPEventLoop {
     //   loopback multicast;
     // - every writer may route a confirmed same-host peer over loopback.
     // See `src/rtps/loopback_same_host_design.md`.
+    // The SPDP writer also announces to the static peers, by unicast.
     new_writer.set_prefer_loopback_same_host(self.same_host_loopback);
-    if self.same_host_loopback
-      && new_writer.guid().entity_id == EntityId::SPDP_BUILTIN_PARTICIPANT_WRITER
-    {
-      new_writer.set_extra_unicast_destinations(localhost_spdp_peer_locators(
+    if new_writer.guid().entity_id == EntityId::SPDP_BUILTIN_PARTICIPANT_WRITER {
+      new_writer.set_extra_unicast_destinations(self.spdp_peers.destinations(
         self.domain_info.domain_id,
         self.domain_info.participant_id,
         SPDP_LOCALHOST_PEER_COUNT,
@@ -1347,7 +1358,11 @@ mod tests {
         None,
         None,
         0,
-        true,
+        SpdpPeers {
+          same_host_loopback: true,
+          static_peers: Vec::new(),
+          multicast: true,
+        },
         reader_ready,
         writer_ready,
         waker,
