@@ -207,9 +207,11 @@ debian_packages() {
   fi
 }
 
-# eProsima Fast DDS (the DDS of rmw_fastrtps, ROS 2's default) and Cyclone DDS's C tools
-# (ddsperf), and the native Fast DDS peer the interop tests run, built from its one source file.
-debian_packages libfastrtps-dev cyclonedds-tools g++
+# OpenSSL's headers, for DDS Security (RustDDS's security feature, and the keystores `a2v
+# security` makes); eProsima Fast DDS (the DDS of rmw_fastrtps, ROS 2's default) and Cyclone
+# DDS's C tools (ddsperf), and the native Fast DDS peer the interop tests run, built from its one
+# source file.
+debian_packages libssl-dev pkg-config libfastrtps-dev cyclonedds-tools g++
 PEER_SRC="$(dirname "$0")/../tests/interop/fastdds_peer.cpp"
 FASTDDS_VERSION=$(dpkg-query -W -f='${Version}' libfastrtps-dev)
 FASTDDS_PEER="$CACHE/fastdds-peer-$({ cat "$PEER_SRC"; echo "$FASTDDS_VERSION"; } | sha256sum | cut -c1-12)/fastdds_peer"

@@ -17,6 +17,7 @@ mod generate;
 mod launch;
 mod nodes;
 mod run;
+mod security;
 mod train;
 mod train_classifier;
 
@@ -48,6 +49,11 @@ enum Command {
     },
     /// Show what this build links and how it discovers peers.
     Doctor,
+    /// DDS Security (SROS2) keystores and enclaves.
+    Security {
+        #[command(subcommand)]
+        command: security::SecurityCommand,
+    },
     /// Train action2motion on the motion capture (default), the procedural set or a folder.
     Train(train::TrainArgs),
     /// Datasets: convert motion capture into the project's skeleton and frame rate.
@@ -98,6 +104,7 @@ async fn run(cli: Cli) -> Result<()> {
         Command::Launch(args) => launch::run(args, shutdown).await,
         Command::Nodes => nodes::run(),
         Command::Doctor => doctor::run(),
+        Command::Security { command } => security::run(command),
         Command::Bag { command } => bag::run(command, shutdown).await,
         Command::Train(args) => {
             let stop = shutdown.clone();

@@ -21,7 +21,8 @@ pub async fn run(Args { node, args }: Args, shutdown: Shutdown) -> Result<()> {
     if !rest.is_empty() {
         anyhow::bail!("unexpected arguments {rest:?}; node settings go after --ros-args");
     }
-    let context = a2v_graph::context_from_env()?;
+    let discovery = a2v_graph::Discovery::from_env()?.for_enclave(node_args.enclave.as_deref());
+    let context = a2v_graph::context(&discovery)?;
     launcher::run_one(kind, &context, &node_args, shutdown).await
 }
 

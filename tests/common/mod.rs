@@ -3,13 +3,14 @@
 
 pub mod bags;
 pub mod gltf;
+pub mod netns;
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use a2v_graph::{Context, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
+use a2v_graph::{Context, Discovery, Node, NodeArgs, Shutdown};
 use a2v_msgs::builtin_interfaces::Time;
 use a2v_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
 use a2v_msgs::sensor_msgs::{Image, JointState};
@@ -20,12 +21,7 @@ pub const A2V: &str = env!("CARGO_BIN_EXE_a2v");
 
 /// Each test talks on its own DDS domain so tests running side by side never cross.
 pub fn discovery(domain_id: u16) -> Discovery {
-    Discovery {
-        domain_id,
-        range: DiscoveryRange::Localhost,
-        static_peers: vec![],
-        receive_buffer: 16 << 20,
-    }
+    Discovery::localhost(domain_id)
 }
 
 pub fn context(domain_id: u16) -> Context {
@@ -274,4 +270,28 @@ pub async fn next_messages<M: a2v_msgs::Message>(
     tokio::time::timeout(Duration::from_secs(30), messages)
         .await
         .unwrap_or_else(|_| panic!("{count} messages within 30 s"))
+}
+
+/// Waits until the log file at `path` says `text`.
+pub fn wait_for_log(path: &Path, text: &str, limit: Duration) {
+    let start = Instant::now();
+    while !std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .contains(text)
+    {
+        assert!(
+            start.elapsed() < limit,
+            "{} did not say {text:?} within {limit:?}:\n{}",
+            path.display(),
+            std::fs::read_to_string(path).unwrap_or_default()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Sends SIGINT, as Ctrl-C does.
+pub fn interrupt(child: &Child) {
+    let pid = child.id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(sent.success());
 }

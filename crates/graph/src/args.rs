@@ -21,6 +21,8 @@ pub struct NodeArgs {
     /// Topic remappings `from:=to`.
     pub remaps: Vec<(String, String)>,
     pub log_level: Option<LogLevel>,
+    /// The SROS2 enclave whose keys the node's participant uses (`--enclave`).
+    pub enclave: Option<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -47,6 +49,19 @@ impl std::str::FromStr for LogLevel {
 }
 
 impl NodeArgs {
+    /// These arguments followed by `more`, as if given after them on one command line.
+    pub fn extend(&mut self, more: NodeArgs) {
+        self.name = more.name.or(self.name.take());
+        if !more.namespace.is_empty() {
+            self.namespace = more.namespace;
+        }
+        self.params_files.extend(more.params_files);
+        self.params.extend(more.params);
+        self.remaps.extend(more.remaps);
+        self.log_level = more.log_level.or(self.log_level);
+        self.enclave = more.enclave.or(self.enclave.take());
+    }
+
     /// Parses the arguments of a node command line. Everything between `--ros-args` and `--`
     /// (or the end) is a ROS argument; other arguments are returned for the caller.
     pub fn parse<S: AsRef<str>>(args: &[S]) -> Result<(NodeArgs, Vec<String>)> {
@@ -78,10 +93,8 @@ impl NodeArgs {
                     // rcl also takes `logger:=level`; one process-wide level is all we keep.
                     out.log_level = Some(v.rsplit(":=").next().unwrap_or(&v).parse()?);
                 }
-                "-e" | "--enclave" => {
-                    value(arg)?;
-                }
-                other => bail!("unknown ROS argument {other:?} (known: -p, -r, --params-file, --log-level, --)"),
+                "-e" | "--enclave" => out.enclave = Some(value(arg)?),
+                other => bail!("unknown ROS argument {other:?} (known: -p, -r, --params-file, --log-level, -e/--enclave, --)"),
             }
         }
         Ok((out, rest))

@@ -1,6 +1,7 @@
 //! How participants find each other, read from the environment variables ROS 2 Jazzy users set:
-//! `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_STATIC_PEERS`. ros2-client reads
-//! none of them, so the participant is built here and handed to it.
+//! `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_STATIC_PEERS`, and SROS2's
+//! (`crate::security`). ros2-client reads none of them, so the participant is built here and
+//! handed to it.
 //!
 //! This project's default range is LOCALHOST (rclcpp's is SUBNET): nothing it runs sends a
 //! packet off the machine unless a user asks for SUBNET or names static peers.
@@ -9,6 +10,8 @@ use std::net::{IpAddr, Ipv4Addr, ToSocketAddrs as _};
 
 use anyhow::{bail, Context as _, Result};
 use rustdds::{DomainParticipant, DomainParticipantBuilder};
+
+use crate::security::Security;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DiscoveryRange {
@@ -27,6 +30,7 @@ pub struct Discovery {
     pub static_peers: Vec<String>,
     /// Kernel receive buffer per UDP socket; large images arrive in bursts of fragments.
     pub receive_buffer: usize,
+    pub security: Security,
 }
 
 /// The largest domain id whose ports stay below 65535 (REP 2005 / rmw's limit).
@@ -70,7 +74,28 @@ impl Discovery {
             range,
             static_peers,
             receive_buffer: 16 << 20,
+            security: Security::from_vars(&var),
         })
+    }
+
+    /// Domain `domain_id` on this host's loopback, unsecured: what tests and benchmarks use,
+    /// whatever the environment says.
+    pub fn localhost(domain_id: u16) -> Self {
+        Discovery {
+            domain_id,
+            range: DiscoveryRange::Localhost,
+            static_peers: Vec::new(),
+            receive_buffer: 16 << 20,
+            security: Security::default(),
+        }
+    }
+
+    /// These settings for a node of `enclave` (its `--enclave`).
+    pub fn for_enclave(&self, enclave: Option<&str>) -> Self {
+        Discovery {
+            security: self.security.clone().with_enclave(enclave),
+            ..self.clone()
+        }
     }
 
     /// A DDS participant configured as these settings say. As rmw does: LOCALHOST with
@@ -96,6 +121,12 @@ impl Discovery {
                     .with_only_networks(loopback)
                     .same_host_loopback(false)
             }
+        };
+        let warn =
+            |msg: &str| crate::logging::to_stderr(crate::LogLevel::Warn, "a2v.security", msg);
+        let builder = match self.security.config(warn)? {
+            Some(files) => builder.builtin_security(files),
+            None => builder,
         };
         builder.build().with_context(|| {
             format!(
@@ -156,7 +187,10 @@ mod tests {
     fn static_peers_resolve_to_ipv4_addresses() {
         let d = parse(&[("ROS_STATIC_PEERS", "10.0.0.2; localhost")]).unwrap();
         let ips = d.resolve_static_peers().unwrap();
-        assert_eq!(ips, [IpAddr::from([10, 0, 0, 2]), IpAddr::from([127, 0, 0, 1])]);
+        assert_eq!(
+            ips,
+            [IpAddr::from([10, 0, 0, 2]), IpAddr::from([127, 0, 0, 1])]
+        );
     }
 
     #[test]

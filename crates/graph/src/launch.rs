@@ -41,7 +41,7 @@ struct EntityEntry {
 
 enum Entity {
     Arg(ArgEntity),
-    Node(NodeEntity),
+    Node(Box<NodeEntity>),
     Include(IncludeEntity),
 }
 
@@ -72,6 +72,8 @@ struct NodeEntity {
     output: Option<String>,
     #[serde(default)]
     args: Option<String>,
+    /// ROS arguments, as ros2 launch takes them: `ros_args: "--enclave /a2v/avatar"`.
+    ros_args: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -133,7 +135,7 @@ fn load_into(
     for (index, entry) in file.launch.into_iter().enumerate() {
         let entity = match (entry.arg, entry.node, entry.include) {
             (Some(a), None, None) => Entity::Arg(a),
-            (None, Some(n), None) => Entity::Node(n),
+            (None, Some(n), None) => Entity::Node(Box::new(n)),
             (None, None, Some(i)) => Entity::Include(i),
             _ => bail!(
                 "{}: launch[{index}] must hold exactly one of arg, node, include",
@@ -206,6 +208,12 @@ fn load_into(
                 }
                 for r in n.remap {
                     args.remaps.push((sub(&r.from)?, sub(&r.to)?));
+                }
+                if let Some(ros_args) = n.ros_args.as_deref().map(sub).transpose()? {
+                    let words = std::iter::once("--ros-args").chain(ros_args.split_whitespace());
+                    let (more, _) = NodeArgs::parse(&words.collect::<Vec<_>>())
+                        .with_context(|| here("ros_args"))?;
+                    args.extend(more);
                 }
                 let respawn = match n
                     .respawn

@@ -131,7 +131,7 @@ pub async fn run_in_process(
     let mut tasks = Vec::new();
     for launched in nodes {
         let kind = *find_kind(kinds, &launched.exec)?;
-        let context = crate::context(discovery)?;
+        let context = crate::context(&discovery.for_enclave(launched.args.enclave.as_deref()))?;
         let (shutdown, all_configured) = (shutdown.clone(), all_configured.clone());
         tasks.push(tokio::spawn(async move {
             let name = crate::node::resolve_params(kind.exec, &(kind.params)(), &launched.args)
@@ -358,6 +358,9 @@ pub fn to_ros_args(args: &NodeArgs) -> Vec<String> {
     }
     for (from, to) in &args.remaps {
         out.extend(["-r".into(), format!("{from}:={to}")]);
+    }
+    if let Some(enclave) = &args.enclave {
+        out.extend(["--enclave".into(), enclave.clone()]);
     }
     out
 }

@@ -14,6 +14,7 @@ pub mod node;
 mod param_services;
 pub mod params;
 pub mod qos;
+pub mod security;
 pub mod shutdown;
 pub mod wiring;
 

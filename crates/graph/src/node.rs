@@ -44,6 +44,7 @@ pub struct Node {
     shutdown: Shutdown,
     wiring: Wiring,
     services: tokio::task::JoinHandle<()>,
+    enclave: Option<String>,
 }
 
 impl Node {
@@ -103,6 +104,17 @@ impl Node {
             shutdown,
             wiring: Wiring::default(),
             services,
+            enclave: args.enclave.clone(),
+        })
+    }
+
+    /// The node's settings of discovery and security: the environment's, for its enclave; for
+    /// the participants a node makes of its own.
+    pub fn discovery(&self) -> Result<crate::Discovery> {
+        let env = crate::Discovery::from_env()?.for_enclave(self.enclave.as_deref());
+        Ok(crate::Discovery {
+            domain_id: self.context.domain_id(),
+            ..env
         })
     }
 

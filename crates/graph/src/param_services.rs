@@ -217,7 +217,7 @@ mod tests {
 
     use super::*;
     use crate::config::Config as _;
-    use crate::{Discovery, DiscoveryRange, Node, NodeArgs, ParameterValue as P, Shutdown};
+    use crate::{Discovery, Node, NodeArgs, ParameterValue as P, Shutdown};
 
     crate::node_config! {
         // Only its declarations are served here; the config tests read it.
@@ -232,13 +232,7 @@ mod tests {
     }
 
     fn context() -> ros2_client::Context {
-        crate::context(&Discovery {
-            domain_id: 122,
-            range: DiscoveryRange::Localhost,
-            static_peers: vec![],
-            receive_buffer: 1 << 20,
-        })
-        .unwrap()
+        crate::context(&Discovery::localhost(122)).unwrap()
     }
 
     /// Calls the service `name` of /described as another ROS 2 node does, with ros2-client's

@@ -78,10 +78,7 @@ pub async fn configure_recorder(node: Node) -> Result<Active> {
     let options = config.options()?;
     // A participant of its own: RustDDS does not report the writers of the participant a reader
     // lives in, and in a launched graph the recorder shares the process with what it records.
-    let discovery = a2v_graph::Discovery {
-        domain_id: node.context().domain_id(),
-        ..a2v_graph::Discovery::from_env()?
-    };
+    let discovery = node.discovery()?;
     let context = a2v_graph::context(&discovery)?;
     let recording = Recording::start(&context, options.clone())?;
     node.wiring().records(

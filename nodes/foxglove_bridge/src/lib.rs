@@ -41,10 +41,7 @@ pub async fn configure(node: Node) -> Result<Active> {
         .with_context(|| format!("cannot serve Foxglove on {}:{port}", config.address))?;
     // A participant of its own, as the recorder's: RustDDS does not report the writers of the
     // participant a reader lives in.
-    let discovery = a2v_graph::Discovery {
-        domain_id: node.context().domain_id(),
-        ..a2v_graph::Discovery::from_env()?
-    };
+    let discovery = node.discovery()?;
     let dds = a2v_graph::context(&discovery)?;
     let channels = Channels {
         context,

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use a2v_graph::{qos, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
+use a2v_graph::{qos, Discovery, Node, NodeArgs, Shutdown};
 use a2v_msgs::builtin_interfaces::Time;
 use a2v_msgs::sensor_msgs::Image;
 use a2v_msgs::std_msgs::Header;
@@ -111,12 +111,7 @@ pub fn image(size: u32) -> Image {
 }
 
 fn context(domain: u16) -> Result<a2v_graph::Context> {
-    a2v_graph::context(&Discovery {
-        domain_id: domain,
-        range: DiscoveryRange::Localhost,
-        static_peers: vec![],
-        receive_buffer: 16 << 20,
-    })
+    a2v_graph::context(&Discovery::localhost(domain))
 }
 
 /// Publishes the streams from our runtime once `matched` readers exist on every stream.

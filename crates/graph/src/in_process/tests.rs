@@ -3,7 +3,7 @@
 use std::time::Duration;
 
 use super::*;
-use crate::{qos, Discovery, DiscoveryRange, Node, NodeArgs, Shutdown};
+use crate::{qos, Discovery, Node, NodeArgs, Shutdown};
 use a2v_msgs::std_msgs;
 
 fn node(name: &str) -> Node {
@@ -11,12 +11,7 @@ fn node(name: &str) -> Node {
 }
 
 fn node_on(domain_id: u16, name: &str) -> Node {
-    let discovery = Discovery {
-        domain_id,
-        range: DiscoveryRange::Localhost,
-        static_peers: vec![],
-        receive_buffer: 1 << 20,
-    };
+    let discovery = Discovery::localhost(domain_id);
     Node::new(
         &crate::context(&discovery).unwrap(),
         name,

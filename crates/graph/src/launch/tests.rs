@@ -123,8 +123,23 @@ fn ros_args_round_trip() {
             ("d".into(), P::Double(2.0)),
             ("l".into(), P::StringArray(vec!["/x".into()])),
         ],
+        enclave: Some("/a2v/n".into()),
         ..Default::default()
     };
     let (parsed, _) = NodeArgs::parse(&to_ros_args(&args)).unwrap();
     assert_eq!(parsed, args);
+}
+
+#[test]
+fn a_nodes_ros_args_give_its_enclave() {
+    let dir = tmp("ros_args");
+    let f = write(
+        &dir,
+        "main.launch.yaml",
+        "launch:\n- node:\n    pkg: a2v\n    exec: avatar\n    ros_args: \"--enclave /a2v/avatar -p x:=1\"\n",
+    );
+    let nodes = load(&f, &BTreeMap::new()).unwrap();
+    assert_eq!(nodes[0].args.enclave.as_deref(), Some("/a2v/avatar"));
+    assert_eq!(nodes[0].args.params, [("x".into(), P::Integer(1))]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

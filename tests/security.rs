@@ -1,0 +1,249 @@
+//! DDS Security (SROS2): keystores that `a2v security` makes, nodes that take their enclave
+//! with `--enclave` and the ROS_SECURITY_* variables, each test in a network namespace of its
+//! own, whose loopback a packet capture can watch. The sample bag's joint states go from a
+//! player in one enclave to a recorder in another.
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::bags::*;
+use common::netns::Hosts;
+use common::*;
+
+const TALKER: &str = "/a2v/talker";
+const LISTENER: &str = "/a2v/listener";
+
+/// A keystore in `dir` with the enclaves given.
+fn keystore(dir: &Path, enclaves: &[&str]) {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(A2V)
+            .arg("security")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "a2v security {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let dir = dir.to_str().unwrap();
+    run(&["create-keystore", dir]);
+    for enclave in enclaves {
+        run(&["create-enclave", dir, enclave]);
+    }
+}
+
+/// The variables that turn security on, with `keystore`'s keys.
+fn secured(keystore: &Path) -> Vec<(&'static str, String)> {
+    vec![
+        ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST".into()),
+        ("ROS_SECURITY_ENABLE", "true".into()),
+        ("ROS_SECURITY_STRATEGY", "Enforce".into()),
+        ("ROS_SECURITY_KEYSTORE", keystore.display().to_string()),
+    ]
+}
+
+fn unsecured() -> Vec<(&'static str, String)> {
+    vec![("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST".into())]
+}
+
+/// A recorder of /joint_states on the host, with these variables and enclave.
+struct Recorder {
+    child: std::process::Child,
+    bag: std::path::PathBuf,
+    log: std::path::PathBuf,
+}
+
+impl Recorder {
+    fn start(
+        host: &Hosts,
+        vars: &[(&str, String)],
+        enclave: &str,
+        scratch: &Path,
+        tag: &str,
+    ) -> Self {
+        let (bag, log) = (
+            scratch.join(format!("{tag}_bag")),
+            scratch.join(format!("{tag}.log")),
+        );
+        let child = host
+            .a2v(0, vars)
+            .args(["run", "recorder", "--ros-args", "--enclave", enclave])
+            .args(["-p", &format!("output:={}", bag.display())])
+            .args(["-p", "topics:=[/joint_states]"])
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        wait_for_log(&log, "recording to", Duration::from_secs(60));
+        Recorder { child, bag, log }
+    }
+
+    /// Stops it and counts the joint states in its bag, as rosbags and mcap read it.
+    fn joint_states(mut self) -> usize {
+        interrupt(&self.child);
+        let status = wait_with_timeout(&mut self.child, Duration::from_secs(30));
+        let log = std::fs::read_to_string(&self.log).unwrap();
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "the recorder failed: {log}"
+        );
+        values_on(&read_with_peers(&self.bag), "/joint_states").len()
+    }
+}
+
+/// Plays the sample bag (60 joint states) from enclave TALKER with `keystore`'s keys, once a
+/// subscriber has matched or `wait` has passed.
+fn play(host: &Hosts, keystore: &Path, wait: u32) {
+    let player = host
+        .a2v(0, &secured(keystore))
+        .args(["run", "player", "--ros-args", "--enclave", TALKER])
+        .args([
+            "-p",
+            &format!("bag:={}", repo("bags/sample_walk").display()),
+        ])
+        .args(["-p", &format!("wait_for_subscribers:={wait}")])
+        .args(["-p", "topics:=[/joint_states]"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = wait_output(player, Duration::from_secs(90));
+    assert!(
+        out.status.success(),
+        "the player failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // What is still in flight reaches the recorder.
+    std::thread::sleep(Duration::from_secs(1));
+}
+
+/// Everything on the host's loopback while `f` runs.
+fn captured(host: &Hosts, scratch: &Path, tag: &str, f: impl FnOnce()) -> Vec<u8> {
+    let file = scratch.join(format!("{tag}.pcap"));
+    let mut capture = host
+        .exec(0, &python())
+        .arg(interop_script("capture.py"))
+        .args(["lo", file.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut ready = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(capture.stdout.as_mut().unwrap()),
+        &mut ready,
+    )
+    .unwrap();
+    assert_eq!(ready.trim(), "capturing", "the capture did not start");
+    f();
+    let _ = capture.kill();
+    let _ = capture.wait();
+    std::fs::read(&file).unwrap()
+}
+
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
+}
+
+#[test]
+fn enclaves_exchange_data_encrypted() {
+    let scratch = scratch_dir("security");
+    let keys = scratch.join("keystore");
+    keystore(&keys, &[TALKER, LISTENER]);
+    let host = Hosts::alone("sec");
+    // A joint's name is in every JointState: plaintext if the payload is.
+    let needle = b"left_knee_x";
+
+    let mut got = 0;
+    let wire = captured(&host, &scratch, "secured", || {
+        let recorder = Recorder::start(&host, &secured(&keys), LISTENER, &scratch, "secured");
+        play(&host, &keys, 30);
+        got = recorder.joint_states();
+    });
+    assert_eq!(got, 60, "every joint state between the enclaves");
+    assert!(contains(&wire, b"RTPS"), "the capture saw the DDS traffic");
+    assert!(
+        !contains(&wire, needle),
+        "a payload crossed the wire in plaintext"
+    );
+
+    // The capture would have seen it: unsecured, the names are on the wire.
+    let wire = captured(&host, &scratch, "plain", || {
+        let recorder = Recorder::start(&host, &unsecured(), LISTENER, &scratch, "plain");
+        let player = host
+            .a2v(0, &unsecured())
+            .args(["run", "player", "--ros-args"])
+            .args([
+                "-p",
+                &format!("bag:={}", repo("bags/sample_walk").display()),
+            ])
+            .args([
+                "-p",
+                "wait_for_subscribers:=30",
+                "-p",
+                "topics:=[/joint_states]",
+            ])
+            .output()
+            .unwrap();
+        assert!(player.status.success());
+        std::thread::sleep(Duration::from_secs(1));
+        assert_eq!(recorder.joint_states(), 60);
+    });
+    assert!(
+        contains(&wire, needle),
+        "unsecured, the capture sees the payload"
+    );
+}
+
+#[test]
+fn participants_without_the_keystores_certificates_receive_nothing() {
+    let scratch = scratch_dir("security");
+    let (keys, other) = (scratch.join("keystore"), scratch.join("other_ca"));
+    keystore(&keys, &[TALKER]);
+    keystore(&other, &[LISTENER]);
+    let host = Hosts::alone("secdeny");
+    let plain = Recorder::start(&host, &unsecured(), LISTENER, &scratch, "plain");
+    let foreign = Recorder::start(&host, &secured(&other), LISTENER, &scratch, "foreign");
+    // Nothing matches: the player waits 5 s, then plays anyway.
+    play(&host, &keys, 5);
+    assert_eq!(plain.joint_states(), 0, "an unsecured participant");
+    assert_eq!(foreign.joint_states(), 0, "a participant of another CA");
+}
+
+#[test]
+fn enforce_refuses_to_start_without_keys_and_permissive_runs_unsecured() {
+    let scratch = scratch_dir("security");
+    let keys = scratch.join("keystore");
+    keystore(&keys, &[TALKER]);
+    let run = |strategy: &str| {
+        let mut vars = secured(&keys);
+        vars.retain(|(k, _)| *k != "ROS_SECURITY_STRATEGY");
+        vars.push(("ROS_SECURITY_STRATEGY", strategy.into()));
+        let bag = scratch.join(format!("{strategy}_bag"));
+        let mut cmd = a2v(71);
+        cmd.envs(vars)
+            .args(["run", "recorder", "--ros-args", "--enclave", "/a2v/nobody"])
+            .args([
+                "-p",
+                &format!("output:={}", bag.display()),
+                "-p",
+                "duration:=0.5",
+            ]);
+        let out = cmd.output().unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, err) = run("Enforce");
+    assert!(!ok, "Enforce started without keys");
+    assert!(
+        err.contains("/a2v/nobody") && err.contains("cert.pem") && err.contains("Enforce"),
+        "the error names the enclave, what it lacks and why: {err}"
+    );
+    let (ok, err) = run("Permissive");
+    assert!(ok, "Permissive runs without keys: {err}");
+    assert!(err.contains("running unsecured"), "and says so: {err}");
+}
