@@ -20,10 +20,18 @@ use openssl::x509::{X509Name, X509};
 #[derive(clap::Subcommand)]
 pub enum SecurityCommand {
     /// A keystore: its CA (public/, private/) and the domain's governance (enclaves/).
-    CreateKeystore { keystore: PathBuf },
-    /// An enclave of a keystore (`/a2v/avatar`): its key, certificate and permissions, to
-    /// publish and subscribe every topic; a node takes it with `--ros-args --enclave NAME`.
-    CreateEnclave { keystore: PathBuf, enclave: String },
+    CreateKeystore {
+        /// The keystore's folder (ROS_SECURITY_KEYSTORE); it must not be a keystore yet.
+        keystore: PathBuf,
+    },
+    /// An enclave of a keystore: its key, certificate and permissions, to publish and
+    /// subscribe every topic; a node takes it with `--ros-args --enclave NAME`.
+    CreateEnclave {
+        /// The keystore's folder, made by create-keystore (or `ros2 security`).
+        keystore: PathBuf,
+        /// The enclave's absolute name, such as /a2v/avatar.
+        enclave: String,
+    },
 }
 
 pub fn run(command: SecurityCommand) -> Result<()> {

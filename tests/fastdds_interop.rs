@@ -18,10 +18,7 @@ use a2v_msgs::{from_cdr, to_cdr, Message};
 use common::*;
 
 fn peer(domain: u16) -> Command {
-    let path = std::env::var("A2V_FASTDDS_PEER").expect(
-        "A2V_FASTDDS_PEER is unset: run scripts/setup.sh and source the env file it prints",
-    );
-    let mut cmd = Command::new(path);
+    let mut cmd = Command::new(fastdds_peer());
     cmd.env("ROS_DOMAIN_ID", domain.to_string());
     cmd
 }

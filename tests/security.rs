@@ -97,6 +97,8 @@ impl Recorder {
 /// Plays the sample bag (60 joint states) from enclave TALKER with `keystore`'s keys, once a
 /// subscriber has matched or `wait` has passed.
 fn play(host: &Hosts, keystore: &Path, wait: u32) {
+    // To a file: a pipe nobody reads until the end would stall the player once full.
+    let log = keystore.with_extension(format!("player{}.log", std::process::id()));
     let player = host
         .a2v(0, &secured(keystore))
         .args(["run", "player", "--ros-args", "--enclave", TALKER])
@@ -107,14 +109,14 @@ fn play(host: &Hosts, keystore: &Path, wait: u32) {
         .args(["-p", &format!("wait_for_subscribers:={wait}")])
         .args(["-p", "topics:=[/joint_states]"])
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
         .unwrap();
     let out = wait_output(player, Duration::from_secs(90));
     assert!(
         out.status.success(),
         "the player failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        std::fs::read_to_string(&log).unwrap_or_default()
     );
     // What is still in flight reaches the recorder.
     std::thread::sleep(Duration::from_secs(1));
@@ -195,6 +197,68 @@ fn enclaves_exchange_data_encrypted() {
         contains(&wire, needle),
         "unsecured, the capture sees the payload"
     );
+}
+
+#[test]
+fn fast_dds_security_plugins_interoperate_both_ways() {
+    let scratch = scratch_dir("security");
+    let keys = scratch.join("keystore");
+    keystore(&keys, &[TALKER, LISTENER]);
+    let host = Hosts::alone("secfast");
+    let fastdds = |enclave: &str| {
+        let mut cmd = host.exec(0, &fastdds_peer());
+        cmd.env("ROS_DOMAIN_ID", "70")
+            .envs(secured(&keys))
+            .env("ROS_SECURITY_ENCLAVE_OVERRIDE", enclave);
+        cmd
+    };
+    let joint_state = "sensor_msgs::msg::dds_::JointState_";
+
+    // Ours → Fast DDS (what it prints to a file: 60 payloads would fill a pipe).
+    let printed = scratch.join("fastdds_sub.out");
+    let sub = fastdds(LISTENER)
+        .args(["sub", &format!("/joint_states={joint_state}@reliable=60")])
+        .args(["--timeout", "50"])
+        .stdout(std::fs::File::create(&printed).unwrap())
+        .spawn()
+        .unwrap();
+    play(&host, &keys, 30);
+    let out = wait_output(sub, Duration::from_secs(90));
+    let stdout = std::fs::read_to_string(&printed).unwrap();
+    let payloads: Vec<&str> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("/joint_states "))
+        .filter_map(|l| l.split(' ').nth(1))
+        .collect();
+    assert!(
+        out.status.success(),
+        "Fast DDS's secured subscriber: {stdout}"
+    );
+    assert_eq!(
+        payloads.len(),
+        60,
+        "every joint state, through Fast DDS's plugins"
+    );
+
+    // Fast DDS → ours: ten of them back.
+    let recorder = Recorder::start(&host, &secured(&keys), LISTENER, &scratch, "from_fastdds");
+    let mut publisher = fastdds(TALKER)
+        .args(["pub", "--timeout", "60"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lines: String = payloads[..10]
+        .iter()
+        .map(|hex| format!("/joint_states {joint_state} reliable {hex}\n"))
+        .collect();
+    std::io::Write::write_all(&mut publisher.stdin.take().unwrap(), lines.as_bytes()).unwrap();
+    let out = wait_output(publisher, Duration::from_secs(90));
+    assert!(
+        out.status.success(),
+        "Fast DDS's secured publisher: every sample acknowledged"
+    );
+    assert_eq!(recorder.joint_states(), 10);
 }
 
 #[test]

@@ -37,6 +37,12 @@ pub fn python() -> String {
         .expect("A2V_PYTHON is unset: run scripts/setup.sh and source the env file it prints")
 }
 
+/// The native Fast DDS peer (tests/interop/fastdds_peer.cpp) that set-up builds.
+pub fn fastdds_peer() -> String {
+    std::env::var("A2V_FASTDDS_PEER")
+        .expect("A2V_FASTDDS_PEER is unset: run scripts/setup.sh and source the env file it prints")
+}
+
 pub fn interop_script(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/interop")

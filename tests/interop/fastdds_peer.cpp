@@ -21,6 +21,10 @@
 //
 // QOS is reliable (keep last 10, volatile: rclcpp's default), sensor_data (best effort, keep
 // last 5) or latched (reliable, transient local, keep last 1).
+//
+// With ROS_SECURITY_ENABLE=true it turns on DDS Security as rmw_fastrtps does, with the keys of
+// $ROS_SECURITY_KEYSTORE/enclaves$ROS_SECURITY_ENCLAVE_OVERRIDE (Fast DDS's builtin PKI-DH,
+// Access-Permissions and AES-GCM-GMAC plugins).
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -91,9 +95,34 @@ class RawType : public TopicDataType {
   bool getKey(void*, InstanceHandle_t*, bool) override { return false; }
 };
 
+// The enclave's files as rmw_fastrtps hands them to Fast DDS's security plugins; the
+// enclave's name.
+std::string apply_security(DomainParticipantQos& qos) {
+  const char* enable = std::getenv("ROS_SECURITY_ENABLE");
+  const char* keystore = std::getenv("ROS_SECURITY_KEYSTORE");
+  const char* name = std::getenv("ROS_SECURITY_ENCLAVE_OVERRIDE");
+  const std::string enclave = name ? name : "/";
+  if (!enable || std::string(enable) != "true" || !keystore) return enclave;
+  const std::string dir = std::string("file://") + keystore + "/enclaves" + enclave + "/";
+  auto& p = qos.properties().properties();
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  p.emplace_back(auth + "identity_ca", dir + "identity_ca.cert.pem");
+  p.emplace_back(auth + "identity_certificate", dir + "cert.pem");
+  p.emplace_back(auth + "private_key", dir + "key.pem");
+  p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  p.emplace_back(access + "permissions_ca", dir + "permissions_ca.cert.pem");
+  p.emplace_back(access + "governance", dir + "governance.p7s");
+  p.emplace_back(access + "permissions", dir + "permissions.p7s");
+  p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  return enclave;
+}
+
 DomainParticipant* localhost_participant() {
   const char* domain = std::getenv("ROS_DOMAIN_ID");
   DomainParticipantQos qos = PARTICIPANT_QOS_DEFAULT;
+  const std::string enclave_name = apply_security(qos);
   auto& builtin = qos.wire_protocol().builtin;
   builtin.metatrafficMulticastLocatorList.clear();
   builtin.metatrafficUnicastLocatorList.push_back(Locator_t());
@@ -111,7 +140,7 @@ DomainParticipant* localhost_participant() {
       eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   builtin.writerHistoryMemoryPolicy =
       eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-  const std::string enclave = "enclave=/;";
+  const std::string enclave = "enclave=" + enclave_name + ";";
   qos.user_data().setValue(std::vector<eprosima::fastrtps::rtps::octet>(enclave.begin(), enclave.end()));
   qos.name("/");
   return DomainParticipantFactory::get_instance()->create_participant(

@@ -44,6 +44,17 @@ impl Security {
         }
     }
 
+    /// Security on, enforced, with the keys of `enclave` in `keystore`.
+    pub fn enforced(keystore: impl Into<PathBuf>, enclave: &str) -> Self {
+        Security {
+            enable: true,
+            enforce: true,
+            keystore: Some(keystore.into()),
+            enclave: enclave.to_owned(),
+            enclave_override: false,
+        }
+    }
+
     /// The node's `--enclave`, unless ROS_SECURITY_ENCLAVE_OVERRIDE names one.
     pub fn with_enclave(mut self, enclave: Option<&str>) -> Self {
         if let (Some(e), false) = (enclave, self.enclave_override) {

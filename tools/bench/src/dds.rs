@@ -1,6 +1,8 @@
 //! `a2v-bench dds`: image streams on loopback, reliable: ours→ours, ours→Cyclone and
 //! Cyclone→Cyclone, ours→Fast DDS, Fast DDS→ours and Fast DDS→Fast DDS (the peers' own pairs
-//! are the baselines, in the same run), with delivery, throughput and latency.
+//! are the baselines, in the same run), and with DDS Security (SROS2's governance: everything
+//! encrypted) ours→ours, ours→Fast DDS and Fast DDS→Fast DDS; with delivery, throughput and
+//! latency.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -110,13 +112,62 @@ pub fn image(size: u32) -> Image {
     }
 }
 
-fn context(domain: u16) -> Result<a2v_graph::Context> {
-    a2v_graph::context(&Discovery::localhost(domain))
+/// An SROS2 keystore for the secured paths, made by the `a2v` beside this program, with an
+/// enclave for the publishers and one for the subscribers.
+#[derive(Clone)]
+pub struct Keys(PathBuf);
+
+const PUB_ENCLAVE: &str = "/bench/publisher";
+const SUB_ENCLAVE: &str = "/bench/subscriber";
+
+impl Keys {
+    pub fn make(dir: &Path) -> Result<Keys> {
+        let a2v = std::env::current_exe()?.with_file_name("a2v");
+        let _ = std::fs::remove_dir_all(dir);
+        let dir_str = dir.to_str().context("a keystore path in UTF-8")?;
+        for args in [
+            vec!["create-keystore", dir_str],
+            vec!["create-enclave", dir_str, PUB_ENCLAVE],
+            vec!["create-enclave", dir_str, SUB_ENCLAVE],
+        ] {
+            let out = Command::new(&a2v).arg("security").args(&args).output()?;
+            if !out.status.success() {
+                bail!(
+                    "a2v security {args:?}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+        }
+        Ok(Keys(dir.to_owned()))
+    }
+
+    /// The variables that give a Fast DDS peer (as rmw_fastrtps) `enclave`'s keys.
+    fn vars(&self, enclave: &str) -> [(&'static str, String); 4] {
+        [
+            ("ROS_SECURITY_ENABLE", "true".into()),
+            ("ROS_SECURITY_STRATEGY", "Enforce".into()),
+            ("ROS_SECURITY_KEYSTORE", self.0.display().to_string()),
+            ("ROS_SECURITY_ENCLAVE_OVERRIDE", enclave.into()),
+        ]
+    }
+}
+
+/// The variables of `keys`' `enclave`, or none (unsecured).
+fn security_vars(keys: Option<&Keys>, enclave: &str) -> Vec<(&'static str, String)> {
+    keys.map(|k| k.vars(enclave).to_vec()).unwrap_or_default()
+}
+
+fn context(domain: u16, keys: Option<&Keys>, enclave: &str) -> Result<a2v_graph::Context> {
+    let mut discovery = Discovery::localhost(domain);
+    if let Some(keys) = keys {
+        discovery.security = a2v_graph::security::Security::enforced(&keys.0, enclave);
+    }
+    a2v_graph::context(&discovery)
 }
 
 /// Publishes the streams from our runtime once `matched` readers exist on every stream.
-async fn publish_ours(domain: u16, spec: StreamSpec) -> Result<()> {
-    let context = context(domain)?;
+async fn publish_ours(domain: u16, spec: StreamSpec, keys: Option<&Keys>) -> Result<()> {
+    let context = context(domain, keys, PUB_ENCLAVE)?;
     let mut node = Node::new(
         &context,
         "bench_pub",
@@ -165,8 +216,9 @@ async fn receive_ours(
     domain: u16,
     spec: StreamSpec,
     limit: Duration,
+    keys: Option<Keys>,
 ) -> Result<(usize, f64, Vec<u64>)> {
-    let context = context(domain)?;
+    let context = context(domain, keys.as_ref(), SUB_ENCLAVE)?;
     let mut node = Node::new(
         &context,
         "bench_sub",
@@ -277,6 +329,7 @@ fn fastdds_peer() -> Result<String> {
 fn fastdds_sub(
     domain: u16,
     spec: StreamSpec,
+    keys: Option<&Keys>,
 ) -> Result<(std::process::Child, BufReader<std::process::ChildStdout>)> {
     let mut child = Command::new(fastdds_peer()?)
         .arg("sub")
@@ -284,6 +337,7 @@ fn fastdds_sub(
         .args(["--count", &spec.count().to_string()])
         .args(["--timeout", &(spec.seconds + 20.0).to_string(), "--stamps"])
         .env("ROS_DOMAIN_ID", domain.to_string())
+        .envs(security_vars(keys, SUB_ENCLAVE))
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()?;
@@ -319,7 +373,7 @@ fn fastdds_result(
 }
 
 /// The native Fast DDS publisher of the benchmark streams, to the end of its acknowledgements.
-fn fastdds_publish(domain: u16, spec: StreamSpec) -> Result<()> {
+fn fastdds_publish(domain: u16, spec: StreamSpec, keys: Option<&Keys>) -> Result<()> {
     let status = Command::new(fastdds_peer()?)
         .arg("images")
         .args(["--streams", &spec.streams.to_string()])
@@ -327,6 +381,7 @@ fn fastdds_publish(domain: u16, spec: StreamSpec) -> Result<()> {
         .args(["--rate", &spec.rate.to_string()])
         .args(["--count", &spec.count().to_string()])
         .env("ROS_DOMAIN_ID", domain.to_string())
+        .envs(security_vars(keys, PUB_ENCLAVE))
         .status()?;
     if !status.success() {
         bail!("the Fast DDS benchmark publisher failed");
@@ -357,8 +412,8 @@ fn cyclone_publish(repo: &Path, domain: u16, spec: StreamSpec) -> Result<()> {
     Ok(())
 }
 
-pub async fn dds(repo: &Path, specs: &[StreamSpec]) -> Result<Vec<Outcome>> {
-    const PATHS: usize = 6;
+pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<Outcome>> {
+    const PATHS: usize = 9;
     let mut outcomes = Vec::new();
     for (n, spec) in specs.iter().enumerate() {
         let spec = *spec;
@@ -376,12 +431,19 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec]) -> Result<Vec<Outcome>> {
             outcomes.push(outcome);
         };
 
-        let sub = tokio::spawn(receive_ours(domain, spec, ours_limit));
-        publish_ours(domain, spec).await?;
-        measured("ours → ours", sub.await??);
+        for (d, secured) in [(0, None), (6, Some(keys))] {
+            let sub = tokio::spawn(receive_ours(domain + d, spec, ours_limit, secured.cloned()));
+            publish_ours(domain + d, spec, secured).await?;
+            let path = if secured.is_some() {
+                "ours → ours, SROS2"
+            } else {
+                "ours → ours"
+            };
+            measured(path, sub.await??);
+        }
 
         let (child, out) = cyclone_sub(repo, domain + 1, spec)?;
-        publish_ours(domain + 1, spec).await?;
+        publish_ours(domain + 1, spec, None).await?;
         let got = tokio::task::spawn_blocking(move || cyclone_result(child, out, spec)).await??;
         measured("ours → Cyclone", got);
 
@@ -389,18 +451,33 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec]) -> Result<Vec<Outcome>> {
         cyclone_publish(repo, domain + 2, spec)?;
         measured("Cyclone → Cyclone", cyclone_result(child, out, spec)?);
 
-        let (child, out) = fastdds_sub(domain + 3, spec)?;
-        publish_ours(domain + 3, spec).await?;
-        let got = tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
-        measured("ours → Fast DDS", got);
+        for (d, secured) in [(3, None), (7, Some(keys))] {
+            let (child, out) = fastdds_sub(domain + d, spec, secured)?;
+            publish_ours(domain + d, spec, secured).await?;
+            let got =
+                tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
+            let path = if secured.is_some() {
+                "ours → Fast DDS, SROS2"
+            } else {
+                "ours → Fast DDS"
+            };
+            measured(path, got);
+        }
 
-        let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit));
-        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec)).await??;
+        let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit, None));
+        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None)).await??;
         measured("Fast DDS → ours", sub.await??);
 
-        let (child, out) = fastdds_sub(domain + 5, spec)?;
-        fastdds_publish(domain + 5, spec)?;
-        measured("Fast DDS → Fast DDS", fastdds_result(child, out, spec)?);
+        for (d, secured) in [(5, None), (8, Some(keys))] {
+            let (child, out) = fastdds_sub(domain + d, spec, secured)?;
+            fastdds_publish(domain + d, spec, secured)?;
+            let path = if secured.is_some() {
+                "Fast DDS → Fast DDS, SROS2"
+            } else {
+                "Fast DDS → Fast DDS"
+            };
+            measured(path, fastdds_result(child, out, spec)?);
+        }
         std::io::stdout().flush()?;
     }
     Ok(outcomes)

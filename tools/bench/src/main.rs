@@ -211,10 +211,12 @@ async fn run(cli: Cli) -> Result<()> {
                 seconds,
                 stagger,
             };
+            let keys = dds::Keys::make(&std::env::temp_dir().join("a2v-bench-keystore"))?;
             println!("{}", dds::DDS_HEADER);
             dds::dds(
                 &repo,
                 &[spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)],
+                &keys,
             )
             .await?;
             Ok(())
