@@ -14,6 +14,20 @@ pub fn run() -> Result<()> {
             d.static_peers.join(";")
         }
     );
+    let s = &d.security;
+    println!(
+        "DDS Security:      {}",
+        match (&s.keystore, s.enable) {
+            (_, false) => "off (ROS_SECURITY_ENABLE is not true)".to_owned(),
+            (None, true) => "on, but ROS_SECURITY_KEYSTORE is not set".to_owned(),
+            (Some(k), true) => format!(
+                "on ({}), keystore {}, enclave {}",
+                if s.enforce { "Enforce" } else { "Permissive" },
+                k.display(),
+                s.enclave
+            ),
+        }
+    );
     let t = tch::Tensor::from_slice(&[1.0f32, 2.0, 3.0]);
     println!(
         "libtorch:          linked, {} threads, cuda {}",

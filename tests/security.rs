@@ -1,7 +1,7 @@
 //! DDS Security (SROS2): keystores that `a2v security` makes, nodes that take their enclave
 //! with `--enclave` and the ROS_SECURITY_* variables, each test in a network namespace of its
-//! own, whose loopback a packet capture can watch. The sample bag's joint states go from a
-//! player in one enclave to a recorder in another.
+//! own, whose loopback a packet capture can watch. A bag's joint states (and meshes, which go
+//! in fragments) go from a player in one enclave to a recorder in another.
 
 mod common;
 
@@ -13,6 +13,12 @@ use common::netns::Hosts;
 use common::*;
 
 const TALKER: &str = "/a2v/talker";
+/// 60 joint states.
+const SAMPLE: &str = "bags/sample_walk";
+/// 20 frames of the demo graph, with its 13,380-vertex meshes.
+const DEMO: &str = "bags/demo_walk";
+const JOINTS: &str = "[/joint_states]";
+const JOINTS_AND_MESHES: &str = "[/joint_states, /avatar/mesh]";
 const LISTENER: &str = "/a2v/listener";
 
 /// A keystore in `dir` with the enclaves given.
@@ -50,7 +56,7 @@ fn unsecured() -> Vec<(&'static str, String)> {
     vec![("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST".into())]
 }
 
-/// A recorder of /joint_states on the host, with these variables and enclave.
+/// A recorder of `topics` on the host, with these variables and enclave.
 struct Recorder {
     child: std::process::Child,
     bag: std::path::PathBuf,
@@ -62,6 +68,7 @@ impl Recorder {
         host: &Hosts,
         vars: &[(&str, String)],
         enclave: &str,
+        topics: &str,
         scratch: &Path,
         tag: &str,
     ) -> Self {
@@ -73,7 +80,7 @@ impl Recorder {
             .a2v(0, vars)
             .args(["run", "recorder", "--ros-args", "--enclave", enclave])
             .args(["-p", &format!("output:={}", bag.display())])
-            .args(["-p", "topics:=[/joint_states]"])
+            .args(["-p", &format!("topics:={topics}")])
             .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
             .unwrap();
@@ -82,7 +89,12 @@ impl Recorder {
     }
 
     /// Stops it and counts the joint states in its bag, as rosbags and mcap read it.
-    fn joint_states(mut self) -> usize {
+    fn joint_states(self) -> usize {
+        self.counts(&["/joint_states"])[0]
+    }
+
+    /// Stops it and counts the messages of each topic in its bag, as rosbags and mcap read it.
+    fn counts(mut self, topics: &[&str]) -> Vec<usize> {
         interrupt(&self.child);
         let status = wait_with_timeout(&mut self.child, Duration::from_secs(30));
         let log = std::fs::read_to_string(&self.log).unwrap();
@@ -90,24 +102,25 @@ impl Recorder {
             status.is_some_and(|s| s.success()),
             "the recorder failed: {log}"
         );
-        values_on(&read_with_peers(&self.bag), "/joint_states").len()
+        let recorded = read_with_peers(&self.bag);
+        topics
+            .iter()
+            .map(|t| values_on(&recorded, t).len())
+            .collect()
     }
 }
 
-/// Plays the sample bag (60 joint states) from enclave TALKER with `keystore`'s keys, once a
-/// subscriber has matched or `wait` has passed.
-fn play(host: &Hosts, keystore: &Path, wait: u32) {
+/// Plays `topics` of `bag` from enclave TALKER with `keystore`'s keys, once every topic has a
+/// subscriber or `wait` has passed.
+fn play(host: &Hosts, keystore: &Path, bag: &str, topics: &str, wait: u32) {
     // To a file: a pipe nobody reads until the end would stall the player once full.
     let log = keystore.with_extension(format!("player{}.log", std::process::id()));
     let player = host
         .a2v(0, &secured(keystore))
         .args(["run", "player", "--ros-args", "--enclave", TALKER])
-        .args([
-            "-p",
-            &format!("bag:={}", repo("bags/sample_walk").display()),
-        ])
+        .args(["-p", &format!("bag:={}", repo(bag).display())])
         .args(["-p", &format!("wait_for_subscribers:={wait}")])
-        .args(["-p", "topics:=[/joint_states]"])
+        .args(["-p", &format!("topics:={topics}")])
         .stdout(std::process::Stdio::null())
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
@@ -158,13 +171,25 @@ fn enclaves_exchange_data_encrypted() {
     // A joint's name is in every JointState: plaintext if the payload is.
     let needle = b"left_knee_x";
 
-    let mut got = 0;
+    let mut got = vec![];
     let wire = captured(&host, &scratch, "secured", || {
-        let recorder = Recorder::start(&host, &secured(&keys), LISTENER, &scratch, "secured");
-        play(&host, &keys, 30);
-        got = recorder.joint_states();
+        let vars = secured(&keys);
+        let recorder = Recorder::start(
+            &host,
+            &vars,
+            LISTENER,
+            JOINTS_AND_MESHES,
+            &scratch,
+            "secured",
+        );
+        play(&host, &keys, DEMO, JOINTS_AND_MESHES, 30);
+        got = recorder.counts(&["/joint_states", "/avatar/mesh"]);
     });
-    assert_eq!(got, 60, "every joint state between the enclaves");
+    assert_eq!(
+        got,
+        [20, 20],
+        "every joint state and mesh between the enclaves"
+    );
     assert!(contains(&wire, b"RTPS"), "the capture saw the DDS traffic");
     assert!(
         !contains(&wire, needle),
@@ -173,19 +198,16 @@ fn enclaves_exchange_data_encrypted() {
 
     // The capture would have seen it: unsecured, the names are on the wire.
     let wire = captured(&host, &scratch, "plain", || {
-        let recorder = Recorder::start(&host, &unsecured(), LISTENER, &scratch, "plain");
+        let recorder = Recorder::start(&host, &unsecured(), LISTENER, JOINTS, &scratch, "plain");
         let player = host
             .a2v(0, &unsecured())
             .args(["run", "player", "--ros-args"])
-            .args([
-                "-p",
-                &format!("bag:={}", repo("bags/sample_walk").display()),
-            ])
+            .args(["-p", &format!("bag:={}", repo(SAMPLE).display())])
             .args([
                 "-p",
                 "wait_for_subscribers:=30",
                 "-p",
-                "topics:=[/joint_states]",
+                &format!("topics:={JOINTS}"),
             ])
             .output()
             .unwrap();
@@ -222,7 +244,7 @@ fn fast_dds_security_plugins_interoperate_both_ways() {
         .stdout(std::fs::File::create(&printed).unwrap())
         .spawn()
         .unwrap();
-    play(&host, &keys, 30);
+    play(&host, &keys, SAMPLE, JOINTS, 30);
     let out = wait_output(sub, Duration::from_secs(90));
     let stdout = std::fs::read_to_string(&printed).unwrap();
     let payloads: Vec<&str> = stdout
@@ -241,7 +263,14 @@ fn fast_dds_security_plugins_interoperate_both_ways() {
     );
 
     // Fast DDS → ours: ten of them back.
-    let recorder = Recorder::start(&host, &secured(&keys), LISTENER, &scratch, "from_fastdds");
+    let recorder = Recorder::start(
+        &host,
+        &secured(&keys),
+        LISTENER,
+        JOINTS,
+        &scratch,
+        "from_fastdds",
+    );
     let mut publisher = fastdds(TALKER)
         .args(["pub", "--timeout", "60"])
         .stdin(std::process::Stdio::piped())
@@ -268,10 +297,17 @@ fn participants_without_the_keystores_certificates_receive_nothing() {
     keystore(&keys, &[TALKER]);
     keystore(&other, &[LISTENER]);
     let host = Hosts::alone("secdeny");
-    let plain = Recorder::start(&host, &unsecured(), LISTENER, &scratch, "plain");
-    let foreign = Recorder::start(&host, &secured(&other), LISTENER, &scratch, "foreign");
+    let plain = Recorder::start(&host, &unsecured(), LISTENER, JOINTS, &scratch, "plain");
+    let foreign = Recorder::start(
+        &host,
+        &secured(&other),
+        LISTENER,
+        JOINTS,
+        &scratch,
+        "foreign",
+    );
     // Nothing matches: the player waits 5 s, then plays anyway.
-    play(&host, &keys, 5);
+    play(&host, &keys, SAMPLE, JOINTS, 5);
     assert_eq!(plain.joint_states(), 0, "an unsecured participant");
     assert_eq!(foreign.joint_states(), 0, "a participant of another CA");
 }

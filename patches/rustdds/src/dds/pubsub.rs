@@ -763,7 +763,13 @@ impl InnerPublisher {
     self
       .remove_writer_sender
       .try_send_timeout(guid, std::time::Duration::from_millis(20))
-      .unwrap_or_else(|e| error!("Cannot remove Writer {guid:?} : {e:?}"));
+      .unwrap_or_else(|e| match e {
+        // The participant's event loop has ended (it is shutting down): nothing to remove from.
+        std::sync::mpsc::TrySendError::Disconnected(_) => {
+          debug!("Writer {guid:?} dropped after its event loop ended")
+        }
+        e => error!("Cannot remove Writer {guid:?} : {e:?}"),
+      });
   }
 
   pub(crate) fn identity(&self) -> EntityId {
@@ -1413,7 +1419,13 @@ impl InnerSubscriber {
     self
       .sender_remove_reader
       .try_send_timeout(guid, std::time::Duration::from_millis(20))
-      .unwrap_or_else(|e| error!("Cannot remove Reader {guid:?} : {e:?}"));
+      .unwrap_or_else(|e| match e {
+        // As for writers: the event loop has ended.
+        std::sync::mpsc::TrySendError::Disconnected(_) => {
+          debug!("Reader {guid:?} dropped after its event loop ended")
+        }
+        e => error!("Cannot remove Reader {guid:?} : {e:?}"),
+      });
   }
 
   fn unwrap_or_new_entity_id(

@@ -4,7 +4,7 @@ use std::{
   net::{IpAddr, Ipv4Addr, SocketAddr},
 };
 
-use log::{debug, error, info, trace, warn};
+use log::{debug, info, trace, warn};
 use socket2::{Domain, Protocol, SockAddr, Socket, Type};
 use bytes::{Bytes, BytesMut};
 
@@ -64,7 +64,9 @@ impl Drop for UDPListener {
         .socket
         .leave_multicast_v4(&mcg, &Ipv4Addr::UNSPECIFIED)
         .unwrap_or_else(|e| {
-          error!("leave_multicast_group: {e:?}");
+          // The group was joined on chosen interfaces, which INADDR_ANY does not name; the
+          // kernel drops the memberships when the socket closes, right after this.
+          debug!("leave_multicast_group: {e:?}");
         });
     }
   }

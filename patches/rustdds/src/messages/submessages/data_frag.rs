@@ -269,18 +269,9 @@ impl DataFrag {
       _ => {}
     }
 
-    let max_payload_bytes = (count_u32 as usize) * (fragment_size as usize);
-    if datafrag.serialized_payload.len() > max_payload_bytes {
-      return Err(io::Error::new(
-        io::ErrorKind::InvalidData,
-        format!(
-          "DataFrag serializedData length={} exceeds fragmentsInSubmessage={} x fragmentSize={}.",
-          datafrag.serialized_payload.len(),
-          fragments_in_submessage,
-          fragment_size
-        ),
-      ));
-    }
+    // The payload's length is checked once decoded (`MessageReceiver`'s
+    // `decode_and_handle_datafrag`): with DDS Security's payload protection it is encrypted
+    // here, and longer than its fragments.
 
     Ok(datafrag)
   }
