@@ -257,12 +257,19 @@ mod tests {
                 qos,
             )
             .unwrap();
-        tokio::time::timeout(Duration::from_secs(20), async {
-            client.wait_for_service(asker).await;
-            client.async_call_service(request).await.unwrap()
-        })
-        .await
-        .expect("the service answers")
+        tokio::time::timeout(Duration::from_secs(20), client.wait_for_service(asker))
+            .await
+            .expect("the service is discovered");
+        // wait_for_service sees the match from our side only; a reply the server sends before
+        // its own writer has matched our reader is lost (both volatile), as CI once met under
+        // load: ask again, as a ROS 2 client whose call times out does.
+        for _ in 0..4 {
+            let call = client.async_call_service(request.clone());
+            if let Ok(reply) = tokio::time::timeout(Duration::from_secs(5), call).await {
+                return reply.unwrap();
+            }
+        }
+        panic!("the service did not answer four calls of 5 s");
     }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
