@@ -20,7 +20,7 @@ fn read_with_peers(bag: &std::path::Path) -> Vec<serde_json::Value> {
     assert!(
         out.status.success(),
         "rosbags/mcap could not read the bag: {}",
-        String::from_utf8_lossy(&out.stderr)
+        common::failure(&out)
     );
     String::from_utf8(out.stdout)
         .unwrap()
@@ -90,7 +90,7 @@ async fn recorded_bag_opens_in_rosbags_and_mcap_with_every_message() {
     assert!(
         out.status.success(),
         "recorder failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        common::failure(&out)
     );
 
     let meta = a2v_bag::metadata::BagMetadata::read(&bag).unwrap();
@@ -141,7 +141,7 @@ async fn recording_killed_with_sigkill_reads_after_reindex() {
     assert!(
         out.status.success(),
         "reindex failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        common::failure(&out)
     );
     assert!(
         String::from_utf8_lossy(&out.stdout).contains("repaired bag_0.mcap"),

@@ -147,7 +147,7 @@ async fn bag_written_by_rosbags_plays_to_a_cyclone_subscriber() {
     assert!(
         player.status.success(),
         "bag play failed: {}",
-        String::from_utf8_lossy(&player.stderr)
+        common::failure(&player)
     );
     let lines = tokio::task::spawn_blocking(move || received(out, child))
         .await

@@ -22,7 +22,7 @@ fn replay_records_the_sample_bag(domain: u16, extra: &[&str]) {
     assert!(
         run.status.success(),
         "launch failed: {}",
-        String::from_utf8_lossy(&run.stderr)
+        common::failure(&run)
     );
     // (Written by rosbags, which leaves the type hashes out.)
     let sample = read_bag(&repo("bags/sample_walk"), &["--no-type-hashes"]);
@@ -78,7 +78,7 @@ fn skeletons_graph_records_a_stream_of_every_action() {
     assert!(
         run.status.success(),
         "launch failed: {}",
-        String::from_utf8_lossy(&run.stderr)
+        common::failure(&run)
     );
     let recorded = read_with_peers(&out_bag);
     for action in [
@@ -157,7 +157,7 @@ fn run_demo(domain: u16, length: usize, flags: &[&str], more: &[&str]) -> Scratc
     assert!(
         run.status.success(),
         "launch failed: {}",
-        String::from_utf8_lossy(&run.stderr)
+        common::failure(&run)
     );
     out
 }

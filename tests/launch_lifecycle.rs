@@ -28,7 +28,7 @@ fn nodes_in_one_process_hear_each_other() {
     assert!(
         run.status.success(),
         "launch failed: {}",
-        String::from_utf8_lossy(&run.stderr)
+        common::failure(&run)
     );
     let recorded = read_with_peers(&out_bag);
     let topology = values_on(&recorded, "/avatar/topology");
@@ -106,7 +106,7 @@ fn sigint_closes_the_bag_cleanly() {
     assert!(
         out.status.success(),
         "the recorder did not exit cleanly on SIGINT: {}",
-        String::from_utf8_lossy(&out.stderr)
+        common::failure(&out)
     );
     let scan = a2v_bag::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
     assert!(
@@ -176,11 +176,7 @@ fn sigint_to_the_launcher_reaches_every_node_process() {
         .unwrap()
         .success());
     let out = wait_output(launcher, Duration::from_secs(10));
-    assert!(
-        out.status.success(),
-        "launcher: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "launcher: {}", common::failure(&out));
     let scan = a2v_bag::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
     assert!(
         scan.has_summary,

@@ -57,6 +57,15 @@ pub fn python_command(script: &str, domain_id: u16) -> Command {
     cmd
 }
 
+/// How a child failed, for an assertion's message: its exit status and the end of its stderr,
+/// where the error is (the start is DDS start-up chatter, and CI shows a message's start only).
+pub fn failure(out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    let tail = lines[lines.len().saturating_sub(25)..].join("\n");
+    format!("{}; the end of its stderr:\n{tail}", out.status)
+}
+
 /// The a2v binary, on the given domain, discovering on loopback only.
 pub fn a2v(domain_id: u16) -> Command {
     let mut cmd = Command::new(A2V);

@@ -285,20 +285,26 @@ impl Gif {
         })
     }
 
-    /// Queues a frame; waits while the encoder is 8 frames behind.
-    pub fn push(&self, image: RgbImage) -> Result<()> {
-        self.frames
-            .as_ref()
-            .and_then(|f| f.send(image).ok())
-            .with_context(|| format!("the encoder of {} stopped", self.path.display()))
+    /// Queues a frame; waits while the encoder is 8 frames behind. Where the encoder has
+    /// stopped, its error (a full disk, say) is the answer.
+    pub fn push(&mut self, image: RgbImage) -> Result<()> {
+        if self.frames.as_ref().is_some_and(|f| f.send(image).is_ok()) {
+            return Ok(());
+        }
+        let stopped = format!("the encoder of {} stopped", self.path.display());
+        match self.encoder.take().map(JoinHandle::join) {
+            Some(Ok(Err(e))) => Err(e.context(stopped)),
+            _ => bail!(stopped),
+        }
     }
 
     /// Writes the rest and closes the file; returns the number of frames.
     pub fn finish(mut self) -> Result<usize> {
         self.frames = None;
-        self.encoder
-            .take()
-            .expect("finished once")
+        let encoder = self.encoder.take();
+        let encoder =
+            encoder.with_context(|| format!("the encoder of {} stopped", self.path.display()))?;
+        encoder
             .join()
             .map_err(|_| anyhow::anyhow!("the encoder of {} panicked", self.path.display()))?
     }
@@ -323,12 +329,26 @@ mod tests {
 
     fn write_at(name: &str, images: &[RgbImage], fps: f64) -> PathBuf {
         let path = std::env::temp_dir().join(format!("a2v-{name}-{}.gif", std::process::id()));
-        let gif = Gif::create(&path, fps).unwrap();
+        let mut gif = Gif::create(&path, fps).unwrap();
         for image in images {
             gif.push(image.clone()).unwrap();
         }
         assert_eq!(gif.finish().unwrap(), images.len());
         path
+    }
+
+    #[test]
+    fn a_full_disk_is_named_when_a_frame_is_pushed() {
+        let mut gif = Gif::create(Path::new("/dev/full"), 20.0).unwrap();
+        let noise = |k: u32| RgbImage::from_fn(64, 64, |x, y| image::Rgb([(x * y + k) as u8; 3]));
+        let error = (0..200)
+            .find_map(|k| gif.push(noise(k)).err())
+            .expect("/dev/full takes no frames");
+        let said = format!("{error:#}");
+        assert!(
+            said.contains("/dev/full") && said.contains("No space left on device"),
+            "{said}"
+        );
     }
 
     #[test]
@@ -446,7 +466,7 @@ mod tests {
     #[test]
     fn a_frame_of_another_size_is_refused_naming_both() {
         let path = std::env::temp_dir().join(format!("a2v-gif-size-{}.gif", std::process::id()));
-        let gif = Gif::create(&path, 20.0).unwrap();
+        let mut gif = Gif::create(&path, 20.0).unwrap();
         gif.push(RgbImage::new(16, 16)).unwrap();
         gif.push(RgbImage::new(8, 8)).unwrap();
         let err = format!("{:#}", gif.finish().unwrap_err());
