@@ -175,7 +175,7 @@ pinned_venv() {
   touch "$stamp"
 }
 
-# cyclonedds, rosbags, mcap, mcap-ros2-support, websockets (the Foxglove client), LiteRT
+# cyclonedds, eclipse-zenoh, rosbags, mcap, mcap-ros2-support, websockets (the Foxglove client), LiteRT
 # (ai-edge-litert, the TFLite runtime the tflite crate is checked against) and their
 # dependencies, every wheel hash-checked.
 VENV="$CACHE/venv"

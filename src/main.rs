@@ -54,6 +54,10 @@ enum Command {
         #[command(subcommand)]
         command: security::SecurityCommand,
     },
+    /// A Zenoh router, as rmw_zenoh's `rmw_zenohd`: nodes with RMW_IMPLEMENTATION=rmw_zenoh_cpp
+    /// find each other through it (tcp/localhost:7447; ZENOH_ROUTER_CONFIG_URI and
+    /// ZENOH_CONFIG_OVERRIDE as rmw_zenohd reads them).
+    Zenohd,
     /// Train action2motion on the motion capture (default), the procedural set or a folder.
     Train(train::TrainArgs),
     /// Datasets: convert motion capture into the project's skeleton and frame rate.
@@ -95,6 +99,21 @@ fn main() {
     runtime.shutdown_timeout(Duration::from_millis(200));
 }
 
+async fn zenohd(shutdown: Shutdown) -> Result<()> {
+    let config = a2v_zenoh::config::router_from_env()?;
+    let listening = config.get_json("listen/endpoints").unwrap_or_default();
+    let router = a2v_zenoh::router(config).await?;
+    eprintln!(
+        "[INFO] [zenohd]: Zenoh router {} listening on {listening}",
+        router.zid()
+    );
+    shutdown.requested().await;
+    router
+        .close()
+        .await
+        .map_err(|e| anyhow::anyhow!("closing the router: {e}"))
+}
+
 async fn run(cli: Cli) -> Result<()> {
     let shutdown = Shutdown::new();
     shutdown.on_signals()?;
@@ -106,6 +125,7 @@ async fn run(cli: Cli) -> Result<()> {
         Command::Doctor => doctor::run(),
         Command::Security { command } => security::run(command),
         Command::Bag { command } => bag::run(command, shutdown).await,
+        Command::Zenohd => zenohd(shutdown).await,
         Command::Train(args) => {
             let stop = shutdown.clone();
             let threads = cli.threads;

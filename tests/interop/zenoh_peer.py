@@ -1,0 +1,95 @@
+"""An rmw_zenoh peer in Python (eclipse-zenoh), written from rmw_zenoh's wire format, not from
+our Rust side: samples on `<domain>/<topic>/<DDS type>/<RIHS01 hash>` (the hash from rosbags),
+CDR by rosbags, the 33-byte attachment `<q q B 16s>` (sequence, source time, 16, GID), the
+graph as liveliness tokens under `@ros2_lv/<domain>/`.
+
+  zenoh_peer.py listen ENDPOINT DOMAIN TOPIC TYPE COUNT [--latched]
+      prints {"tokens": [...]} once a publisher's token is on the topic, then one
+      {"value", "sequence", "time", "gid"} line per sample, COUNT in all
+  zenoh_peer.py talk ENDPOINT DOMAIN TOPIC TYPE COUNT VALUE_JSON [--latched]
+      announces a node and a publisher, waits for a subscription on the topic, puts COUNT
+      samples, prints {"gid", "sent"}; latched, it puts first and then waits for the late
+      subscription, which asks its cache
+
+ENDPOINT is the router's (tcp/127.0.0.1:7447)."""
+import hashlib
+import json
+import struct
+import sys
+import time
+
+import zenoh
+import zenoh.ext
+
+from ros_types import build, plain, typestore
+
+mode, endpoint, domain, topic, typename, count = sys.argv[1:7]
+domain, count, latched = int(domain), int(count), '--latched' in sys.argv
+store = typestore()
+package, _, name = typename.split('/')
+dds_type = f'{package}::msg::dds_::{name}_'
+type_hash = store.hash_rihs01(typename)
+data_key = f'{domain}/{topic.strip("/")}/{dds_type}'
+qos = ':1:,1:,:,:,,' if latched else '::,10:,:,:,,'
+
+config = zenoh.Config.from_json5(json.dumps({
+    'mode': 'peer', 'connect': {'endpoints': [endpoint]}, 'listen': {'endpoints': ['tcp/127.0.0.1:0']},
+    'scouting': {'multicast': {'enabled': False}},
+    # As rmw_zenoh's session config: advanced publishers order their cache by time stamps.
+    'timestamping': {'enabled': {'router': True, 'peer': True, 'client': False}},
+}))
+session = zenoh.open(config)
+zid = str(session.zid())
+mangled = topic.replace('/', '%')
+
+
+def tokens():
+    return [str(reply.ok.key_expr) for reply in session.liveliness().get(f'@ros2_lv/{domain}/**', timeout=2) if reply.ok]
+
+
+def wait_for(kind):
+    deadline = time.time() + 20
+    while time.time() < deadline:
+        found = tokens()
+        if any(t.split('/')[5] == kind and len(t.split('/')) > 9 and t.split('/')[9] == mangled for t in found):
+            return found
+        time.sleep(0.1)
+    sys.exit(f'no {kind} token on {topic} in 20 s: {tokens()}')
+
+
+if mode == 'listen':
+    node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_listener')
+    subscription = session.liveliness().declare_token(
+        f'@ros2_lv/{domain}/{zid}/0/1/MS/%/%/zenoh_listener/{mangled}/{dds_type}/{type_hash}/{qos}')
+    history = zenoh.ext.HistoryConfig(detect_late_publishers=True) if latched else None
+    subscriber = zenoh.ext.declare_advanced_subscriber(session, f'{data_key}/*', history=history)
+    print(json.dumps({'tokens': wait_for('MP')}), flush=True)
+    for _ in range(count):
+        sample = subscriber.recv()
+        attachment = bytes(sample.attachment.to_bytes())
+        if len(attachment) != 33 or attachment[16] != 16:
+            sys.exit(f'attachment of {len(attachment)} bytes: {attachment.hex()}')
+        sequence, stamp, _, gid = struct.unpack('<qqB16s', attachment)
+        value = plain(store.deserialize_cdr(bytes(sample.payload.to_bytes()), typename))
+        print(json.dumps({'key': str(sample.key_expr), 'value': value, 'sequence': sequence, 'time': stamp, 'gid': gid.hex()}), flush=True)
+elif mode == 'talk':
+    value = json.loads(sys.argv[7])
+    node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_talker')
+    token_key = f'@ros2_lv/{domain}/{zid}/0/1/MP/%/%/zenoh_talker/{mangled}/{dds_type}/{type_hash}/{qos}'
+    publication = session.liveliness().declare_token(token_key)
+    gid = hashlib.sha256(token_key.encode()).digest()[:16]
+    cache = zenoh.ext.CacheConfig(max_samples=1) if latched else None
+    publisher = zenoh.ext.declare_advanced_publisher(
+        session, f'{data_key}/{type_hash}', cache=cache, publisher_detection=latched,
+        congestion_control=zenoh.CongestionControl.BLOCK)
+    if not latched:
+        wait_for('MS')
+    payload = bytes(store.serialize_cdr(build(store, typename, value), typename))
+    for sequence in range(1, count + 1):
+        publisher.put(payload, attachment=struct.pack('<qqB16s', sequence, time.time_ns(), 16, gid))
+        time.sleep(0.02)
+    print(json.dumps({'gid': gid.hex(), 'sent': count}), flush=True)
+    if latched:
+        wait_for('MS')  # the late subscriber, which then asks the cache
+    time.sleep(2)
+session.close()
