@@ -4,6 +4,15 @@ use anyhow::Result;
 
 pub fn run() -> Result<()> {
     let d = a2v_graph::Discovery::from_env()?;
+    let rmw = std::env::var("RMW_IMPLEMENTATION").unwrap_or_default();
+    println!(
+        "RMW:               {}",
+        if rmw.is_empty() {
+            "DDS (RMW_IMPLEMENTATION unset)"
+        } else {
+            &rmw
+        }
+    );
     println!("ROS domain:        {}", d.domain_id);
     println!("discovery range:   {:?}", d.range);
     println!(

@@ -36,6 +36,34 @@ pub struct Discovery {
 /// The largest domain id whose ports stay below 65535 (REP 2005 / rmw's limit).
 pub const MAX_DOMAIN_ID: u16 = 232;
 
+/// The RMWs whose peers this runtime meets: DDS ones (RTPS on the wire, as RustDDS speaks it).
+const DDS_RMWS: [&str; 4] = [
+    "rmw_cyclonedds_cpp",
+    "rmw_fastrtps_cpp",
+    "rmw_fastrtps_dynamic_cpp",
+    "rmw_connextdds",
+];
+
+/// A node asked for an RMW it would not meet the peers of fails now, rather than running on
+/// DDS where nobody listens.
+fn check_rmw(rmw: Option<&str>) -> Result<()> {
+    match rmw.map(str::trim) {
+        None | Some("") => Ok(()),
+        Some(dds) if DDS_RMWS.contains(&dds) => Ok(()),
+        Some("rmw_zenoh_cpp") => bail!(
+            "RMW_IMPLEMENTATION=rmw_zenoh_cpp: the nodes run over DDS only so far (ROS 2 over \
+             Zenoh is crates/zenoh, and `a2v zenohd` its router, not yet under the nodes); unset \
+             it or name a DDS one: {}",
+            DDS_RMWS.join(", ")
+        ),
+        Some(other) => bail!(
+            "RMW_IMPLEMENTATION={other:?} is not one this build speaks: unset it or name a DDS \
+             one: {}",
+            DDS_RMWS.join(", ")
+        ),
+    }
+}
+
 impl Discovery {
     pub fn from_env() -> Result<Self> {
         Self::from_vars(|name| std::env::var(name).ok())
@@ -43,6 +71,7 @@ impl Discovery {
 
     /// Parses the settings from a variable lookup, so tests need not touch the process env.
     pub fn from_vars(var: impl Fn(&str) -> Option<String>) -> Result<Self> {
+        check_rmw(var("RMW_IMPLEMENTATION").as_deref())?;
         let domain_id = match var("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
             None => 0,
             Some(v) => {
@@ -191,6 +220,17 @@ mod tests {
             ips,
             [IpAddr::from([10, 0, 0, 2]), IpAddr::from([127, 0, 0, 1])]
         );
+    }
+
+    #[test]
+    fn dds_rmws_are_taken_and_the_others_refused_by_name() {
+        for rmw in ["", "rmw_cyclonedds_cpp", "rmw_fastrtps_cpp"] {
+            assert!(parse(&[("RMW_IMPLEMENTATION", rmw)]).is_ok(), "{rmw}");
+        }
+        let zenoh = parse(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap_err();
+        assert!(zenoh.to_string().contains("DDS only so far"), "{zenoh}");
+        let other = parse(&[("RMW_IMPLEMENTATION", "rmw_iceoryx_cpp")]).unwrap_err();
+        assert!(other.to_string().contains("\"rmw_iceoryx_cpp\""), "{other}");
     }
 
     #[test]

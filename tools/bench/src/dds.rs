@@ -28,7 +28,7 @@ pub struct StreamSpec {
 }
 
 impl StreamSpec {
-    fn count(&self) -> usize {
+    pub fn count(&self) -> usize {
         (self.rate * self.seconds).round() as usize
     }
     fn bytes(&self) -> usize {

@@ -15,6 +15,7 @@ mod model;
 mod render;
 mod stream;
 mod tflite;
+mod zenoh;
 
 #[derive(Parser)]
 #[command(
@@ -40,6 +41,12 @@ enum Command {
         /// Spread our streams evenly over each period instead of publishing them together.
         #[arg(long)]
         stagger: bool,
+    },
+    /// The same image streams over Zenoh (rmw_zenoh's format): ours and eclipse-zenoh, each way.
+    Zenoh {
+        /// Seconds per run.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
     },
     /// Bag writing speed against a raw sequential write to the same disk.
     Bag {
@@ -220,6 +227,18 @@ async fn run(cli: Cli) -> Result<()> {
             )
             .await?;
             Ok(())
+        }
+        Command::Zenoh { seconds } => {
+            let spec = |size, streams, rate| dds::StreamSpec {
+                size,
+                streams,
+                rate,
+                seconds,
+                stagger: false,
+            };
+            println!("{}", dds::DDS_HEADER);
+            let specs = [spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)];
+            zenoh::zenoh(&std::env::current_dir()?, &specs).await
         }
         Command::Bag { dir, frames } => {
             std::fs::create_dir_all(&dir)?;

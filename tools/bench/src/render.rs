@@ -180,7 +180,7 @@ fn gif_videos(surface: &Surface, poses: &[Pose], path: &std::path::Path) -> Resu
         })
         .collect();
     let clock = Instant::now();
-    let gif = video::Gif::create(path, 20.0)?;
+    let mut gif = video::Gif::create(path, 20.0)?;
     for image in images {
         gif.push(image)?;
     }
