@@ -68,7 +68,7 @@ def pub(args):
     publishers = [s.declare_publisher(key(k, type_hash), congestion_control=zenoh.CongestionControl.BLOCK,
                                       reliability=zenoh.Reliability.RELIABLE) for k in range(args.streams)]
     deadline = time.monotonic() + 20
-    while not all(p.matching_status.matching for p in publishers):
+    while not all(p.matching_status for p in publishers):
         if time.monotonic() > deadline:
             raise SystemExit('no subscriber matched')
         time.sleep(0.01)

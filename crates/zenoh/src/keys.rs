@@ -84,6 +84,15 @@ impl Qos {
         )
     }
 
+    /// How many samples a history of this QoS holds.
+    pub fn kept(&self) -> usize {
+        if self.keep_all {
+            usize::MAX
+        } else {
+            self.depth.max(1)
+        }
+    }
+
     pub fn decode(text: &str) -> Option<Qos> {
         let groups: Vec<&str> = text.split(':').collect();
         let [reliability, durability, history, ..] = groups[..] else {

@@ -178,13 +178,8 @@ impl Node {
             .reliability(reliability)
             .advanced();
         let builder = if topic.qos.transient_local {
-            let depth = if topic.qos.keep_all {
-                usize::MAX
-            } else {
-                topic.qos.depth.max(1)
-            };
             builder
-                .cache(CacheConfig::default().max_samples(depth))
+                .cache(CacheConfig::default().max_samples(topic.qos.kept()))
                 .publisher_detection()
         } else {
             builder
@@ -214,15 +209,10 @@ impl Node {
             .declare_subscriber(key.clone())
             .advanced();
         let builder = if topic.qos.transient_local {
-            let depth = if topic.qos.keep_all {
-                usize::MAX
-            } else {
-                topic.qos.depth.max(1)
-            };
             builder.history(
                 HistoryConfig::default()
                     .detect_late_publishers()
-                    .max_samples(depth),
+                    .max_samples(topic.qos.kept()),
             )
         } else {
             builder

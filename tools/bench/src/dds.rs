@@ -292,7 +292,8 @@ fn cyclone_sub(
     Ok((child, out))
 }
 
-fn cyclone_result(
+/// The result line a Python benchmark subscriber (Cyclone's or eclipse-zenoh's) prints.
+pub fn python_result(
     mut child: std::process::Child,
     mut out: BufReader<std::process::ChildStdout>,
     spec: StreamSpec,
@@ -301,7 +302,7 @@ fn cyclone_result(
     out.read_line(&mut line)?;
     child.wait()?;
     let v: serde_json::Value =
-        serde_json::from_str(&line).context("no result from the Cyclone subscriber")?;
+        serde_json::from_str(&line).context("no result from the Python subscriber")?;
     let received: usize = v["received"]
         .as_array()
         .unwrap()
@@ -444,12 +445,12 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<O
 
         let (child, out) = cyclone_sub(repo, domain + 1, spec)?;
         publish_ours(domain + 1, spec, None).await?;
-        let got = tokio::task::spawn_blocking(move || cyclone_result(child, out, spec)).await??;
+        let got = tokio::task::spawn_blocking(move || python_result(child, out, spec)).await??;
         measured("ours → Cyclone", got);
 
         let (child, out) = cyclone_sub(repo, domain + 2, spec)?;
         cyclone_publish(repo, domain + 2, spec)?;
-        measured("Cyclone → Cyclone", cyclone_result(child, out, spec)?);
+        measured("Cyclone → Cyclone", python_result(child, out, spec)?);
 
         for (d, secured) in [(3, None), (7, Some(keys))] {
             let (child, out) = fastdds_sub(domain + d, spec, secured)?;

@@ -13,7 +13,7 @@ use a2v_msgs::Message as _;
 use a2v_zenoh::{EntityKind, Qos, Session, TopicInfo};
 use anyhow::{bail, Context as _, Result};
 
-use crate::dds::{image, Outcome, StreamSpec};
+use crate::dds::{image, python_result, Outcome, StreamSpec};
 
 const ENDPOINT: &str = "tcp/127.0.0.1:7480";
 const RELIABLE: Qos = Qos {
@@ -179,35 +179,6 @@ fn python_peer(
     Ok((child, out))
 }
 
-fn python_result(
-    mut child: Child,
-    mut out: BufReader<ChildStdout>,
-    spec: StreamSpec,
-) -> Result<(usize, f64, Vec<u64>)> {
-    let mut line = String::new();
-    out.read_line(&mut line)?;
-    child.wait()?;
-    let v: serde_json::Value =
-        serde_json::from_str(&line).context("no result from the eclipse-zenoh subscriber")?;
-    let received = v["received"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| n.as_u64().unwrap() as usize)
-        .sum();
-    let latency = v["latency_ns"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| n.as_i64().unwrap().max(0) as u64)
-        .collect();
-    Ok((
-        received,
-        v["span_s"].as_f64().unwrap_or(0.0) + 1.0 / spec.rate,
-        latency,
-    ))
-}
-
 /// One row per path and spec, printed as measured.
 pub async fn zenoh(repo: &Path, specs: &[StreamSpec]) -> Result<()> {
     let _router = router()?;
@@ -235,7 +206,8 @@ pub async fn zenoh(repo: &Path, specs: &[StreamSpec]) -> Result<()> {
         );
 
         let (child, out) = python_peer(repo, "sub", spec)?;
-        let (publisher, _) = python_peer(repo, "pub", spec)?;
+        // (Its output held open: it prints a line at the end.)
+        let (publisher, _said) = python_peer(repo, "pub", spec)?;
         let result = python_result(child, out, spec)?;
         wait(publisher)?;
         println!("{}", outcome("eclipse-zenoh → eclipse-zenoh", result).row());
