@@ -4,8 +4,7 @@
 //! tokens under `@ros2_lv`. Transient local is Zenoh's advanced publisher (a cache late
 //! subscribers query) and subscriber (which queries it), as in rmw_zenoh.
 //!
-//! Raw CDR in and out: the node runtime (a2v_graph) serializes, and the bag recorder and
-//! player move payloads they never decode.
+//! Raw CDR in and out: the user serializes (a recorder need not decode at all).
 
 pub mod attachment;
 pub mod config;
