@@ -3,7 +3,8 @@
 //! second, the renderer and the recorder on the third, each an `a2v run` of its own; the bag on
 //! the third must hold every frame of every topic. On one subnet the nodes find each other by
 //! multicast (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET); on subnets of their own behind a router,
-//! which forwards no multicast, through ROS_STATIC_PEERS alone.
+//! which forwards no multicast, through ROS_STATIC_PEERS alone, or over Zenoh through a router
+//! on each host.
 
 mod common;
 
@@ -140,5 +141,40 @@ fn three_hosts_behind_a_router_discover_through_static_peers() {
             ("ROS_STATIC_PEERS", hosts.peers_of(i)),
         ]
     });
+    assert_complete(&recorded);
+}
+
+/// As rmw_zenoh spreads a graph over hosts: a Zenoh router on each (`a2v zenohd`, as
+/// rmw_zenohd), the first two connected to the third's; each node a peer of its own host's
+/// router, with Zenoh's defaults.
+#[test]
+fn three_hosts_behind_a_router_meet_over_zenoh_through_a_zenoh_router_each() {
+    let hosts = Hosts::routed();
+    let scratch = scratch_dir("zenohd");
+    let hub = format!("tcp/{}:7447", hosts.hosts[2].1);
+    let mut routers = Vec::new();
+    for host in [2, 0, 1] {
+        let config = if host == 2 {
+            format!("listen/endpoints=[\"tcp/127.0.0.1:7447\",\"{hub}\"]")
+        } else {
+            format!("connect/endpoints=[\"{hub}\"]")
+        };
+        let log = scratch.join(format!("zenohd{host}.log"));
+        let router = hosts
+            .a2v(host, &[("ZENOH_CONFIG_OVERRIDE", config)])
+            .arg("zenohd")
+            .stderr(File::create(&log).unwrap())
+            .spawn()
+            .unwrap();
+        routers.push(router);
+        wait_for_log(&log, "listening on", Duration::from_secs(20));
+    }
+    let recorded = graph_across(&hosts, |_| {
+        vec![("RMW_IMPLEMENTATION", "rmw_zenoh_cpp".into())]
+    });
+    for mut router in routers {
+        let _ = router.kill();
+        let _ = router.wait();
+    }
     assert_complete(&recorded);
 }

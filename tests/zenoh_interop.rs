@@ -13,53 +13,17 @@ use a2v_msgs::sensor_msgs::JointState;
 use a2v_msgs::std_msgs::String as RosString;
 use a2v_msgs::Message as _;
 use a2v_zenoh::{EntityKind, Qos, Session, TopicInfo};
+use common::zenoh::{endpoint, Router};
 use common::*;
 
-/// A router on `port` of the loopback, killed when dropped.
-struct Router(Child);
-
-impl Router {
-    fn start(port: u16) -> Router {
-        let mut child = Command::new(A2V)
-            .arg("zenohd")
-            .env(
-                "ZENOH_CONFIG_OVERRIDE",
-                format!("listen/endpoints=[\"{}\"]", endpoint(port)),
-            )
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut said = String::new();
-        BufReader::new(child.stderr.take().unwrap())
-            .read_line(&mut said)
-            .unwrap();
-        assert!(
-            said.contains("listening on"),
-            "the router did not start: {said:?}"
-        );
-        Router(child)
-    }
-}
-
-impl Drop for Router {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn endpoint(port: u16) -> String {
-    format!("tcp/127.0.0.1:{port}")
-}
-
 /// Our session, a peer connecting to the router on `port`.
-async fn session(port: u16, domain: u16) -> Session {
+fn session(port: u16, domain: u16) -> Session {
     let connect = format!("connect/endpoints=[\"{}\"]", endpoint(port));
     let config = a2v_zenoh::config::session_from_vars(|name| {
         (name == "ZENOH_CONFIG_OVERRIDE").then(|| connect.clone())
     })
     .unwrap();
-    Session::with_config(domain, config).await.unwrap()
+    Session::with_config(domain, config).unwrap()
 }
 
 fn topic<M: a2v_msgs::Message>(name: &str, qos: Qos) -> TopicInfo {
@@ -118,11 +82,10 @@ async fn joint_states_reach_a_python_zenoh_subscriber_with_rmw_zenohs_attachment
         JointState::TYPE_NAME,
         "20",
     ]);
-    let session = session(port, domain).await;
-    let node = session.node("", "/", "motion_generator").await.unwrap();
+    let session = session(port, domain);
+    let node = session.node("", "/", "motion_generator").unwrap();
     let publisher = node
         .publisher(topic::<JointState>("/joint_states", RELIABLE))
-        .await
         .unwrap();
     let subscribed =
         |g: &a2v_zenoh::Graph| g.count(EntityKind::Subscription, "/joint_states", None) > 0;
@@ -184,11 +147,10 @@ fn session_zid(session: &Session) -> String {
 async fn a_python_zenoh_publisher_reaches_our_subscriber() {
     let (port, domain) = (7462, 92);
     let _router = Router::start(port);
-    let session = session(port, domain).await;
-    let node = session.node("", "/", "recorder").await.unwrap();
+    let session = session(port, domain);
+    let node = session.node("", "/", "recorder").unwrap();
     let subscriber = node
         .subscriber(topic::<JointState>("/joint_states", RELIABLE))
-        .await
         .unwrap();
     let value = serde_json::to_string(&joint_state(3)).unwrap();
     let (talker, mut out) = peer(&[
@@ -204,6 +166,7 @@ async fn a_python_zenoh_publisher_reaches_our_subscriber() {
         let got = tokio::time::timeout(Duration::from_secs(20), subscriber.recv())
             .await
             .expect("a sample within 20 s")
+            .expect("the subscriber open")
             .unwrap();
         assert_eq!(got.attachment.sequence, sequence);
         let message: JointState = a2v_msgs::from_cdr(&got.cdr).unwrap();
@@ -224,15 +187,14 @@ async fn a_python_zenoh_publisher_reaches_our_subscriber() {
 async fn latched_samples_reach_late_subscribers_both_ways() {
     let (port, domain) = (7463, 93);
     let _router = Router::start(port);
-    let session = session(port, domain).await;
-    let node = session.node("", "/", "avatar").await.unwrap();
+    let session = session(port, domain);
+    let node = session.node("", "/", "avatar").unwrap();
     // Ours, put before the Python subscriber exists.
     let description = RosString {
         data: "<robot name=\"a2v\"/>".into(),
     };
     let publisher = node
         .publisher(topic::<RosString>("/robot_description", LATCHED))
-        .await
         .unwrap();
     publisher.put(a2v_msgs::to_cdr(&description)).await.unwrap();
     let (listener, mut out) = peer(&[
@@ -265,11 +227,11 @@ async fn latched_samples_reach_late_subscribers_both_ways() {
     assert_eq!(next_json(&mut out)["sent"], 1);
     let subscriber = node
         .subscriber(topic::<RosString>("/clip_name", LATCHED))
-        .await
         .unwrap();
     let got = tokio::time::timeout(Duration::from_secs(20), subscriber.recv())
         .await
         .expect("the cached sample within 20 s")
+        .expect("the subscriber open")
         .unwrap();
     assert_eq!(
         a2v_msgs::from_cdr::<RosString>(&got.cdr).unwrap().data,

@@ -4,6 +4,7 @@
 pub mod bags;
 pub mod gltf;
 pub mod netns;
+pub mod zenoh;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

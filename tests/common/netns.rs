@@ -83,8 +83,11 @@ impl Hosts {
     }
 
     fn empty(tag: &str) -> Hosts {
+        // Tests of one binary run side by side: each net is named apart.
+        static NETS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = NETS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Hosts {
-            prefix: format!("a2v-{tag}-{}", std::process::id()),
+            prefix: format!("a2v-{tag}-{}-{n}", std::process::id()),
             namespaces: Vec::new(),
             hosts: Vec::new(),
         }

@@ -23,8 +23,18 @@ pub enum DiscoveryRange {
     Off,
 }
 
+/// The middleware the nodes speak, as `RMW_IMPLEMENTATION` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rmw {
+    /// RTPS, as RustDDS speaks it: the peers of rmw_cyclonedds, rmw_fastrtps, rmw_connextdds.
+    Dds,
+    /// rmw_zenoh's mapping onto Zenoh (crates/zenoh), configured by Zenoh's own variables.
+    Zenoh,
+}
+
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Discovery {
+    pub rmw: Rmw,
     pub domain_id: u16,
     pub range: DiscoveryRange,
     pub static_peers: Vec<String>,
@@ -36,7 +46,7 @@ pub struct Discovery {
 /// The largest domain id whose ports stay below 65535 (REP 2005 / rmw's limit).
 pub const MAX_DOMAIN_ID: u16 = 232;
 
-/// The RMWs whose peers this runtime meets: DDS ones (RTPS on the wire, as RustDDS speaks it).
+/// The DDS RMWs, whose peers this runtime meets over RTPS.
 const DDS_RMWS: [&str; 4] = [
     "rmw_cyclonedds_cpp",
     "rmw_fastrtps_cpp",
@@ -44,21 +54,16 @@ const DDS_RMWS: [&str; 4] = [
     "rmw_connextdds",
 ];
 
-/// A node asked for an RMW it would not meet the peers of fails now, rather than running on
-/// DDS where nobody listens.
-fn check_rmw(rmw: Option<&str>) -> Result<()> {
-    match rmw.map(str::trim) {
-        None | Some("") => Ok(()),
-        Some(dds) if DDS_RMWS.contains(&dds) => Ok(()),
-        Some("rmw_zenoh_cpp") => bail!(
-            "RMW_IMPLEMENTATION=rmw_zenoh_cpp: the nodes run over DDS only so far (ROS 2 over \
-             Zenoh is crates/zenoh, and `a2v zenohd` its router, not yet under the nodes); unset \
-             it or name a DDS one: {}",
-            DDS_RMWS.join(", ")
-        ),
+/// The middleware `RMW_IMPLEMENTATION` names (unset: DDS, as ROS 2's default is). One this
+/// build does not speak fails now, rather than running where none of its peers listens.
+fn rmw(name: Option<&str>) -> Result<Rmw> {
+    match name.map(str::trim) {
+        None | Some("") => Ok(Rmw::Dds),
+        Some(dds) if DDS_RMWS.contains(&dds) => Ok(Rmw::Dds),
+        Some("rmw_zenoh_cpp") => Ok(Rmw::Zenoh),
         Some(other) => bail!(
-            "RMW_IMPLEMENTATION={other:?} is not one this build speaks: unset it or name a DDS \
-             one: {}",
+            "RMW_IMPLEMENTATION={other:?} is not one this build speaks: unset it, or name \
+             rmw_zenoh_cpp or a DDS one: {}",
             DDS_RMWS.join(", ")
         ),
     }
@@ -71,7 +76,7 @@ impl Discovery {
 
     /// Parses the settings from a variable lookup, so tests need not touch the process env.
     pub fn from_vars(var: impl Fn(&str) -> Option<String>) -> Result<Self> {
-        check_rmw(var("RMW_IMPLEMENTATION").as_deref())?;
+        let rmw = rmw(var("RMW_IMPLEMENTATION").as_deref())?;
         let domain_id = match var("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
             None => 0,
             Some(v) => {
@@ -99,6 +104,7 @@ impl Discovery {
             .map(str::to_owned)
             .collect();
         Ok(Discovery {
+            rmw,
             domain_id,
             range,
             static_peers,
@@ -111,6 +117,7 @@ impl Discovery {
     /// whatever the environment says.
     pub fn localhost(domain_id: u16) -> Self {
         Discovery {
+            rmw: Rmw::Dds,
             domain_id,
             range: DiscoveryRange::Localhost,
             static_peers: Vec::new(),
@@ -223,12 +230,13 @@ mod tests {
     }
 
     #[test]
-    fn dds_rmws_are_taken_and_the_others_refused_by_name() {
-        for rmw in ["", "rmw_cyclonedds_cpp", "rmw_fastrtps_cpp"] {
-            assert!(parse(&[("RMW_IMPLEMENTATION", rmw)]).is_ok(), "{rmw}");
+    fn dds_and_zenoh_rmws_are_taken_and_the_others_refused_by_name() {
+        for name in ["", "rmw_cyclonedds_cpp", "rmw_fastrtps_cpp"] {
+            let d = parse(&[("RMW_IMPLEMENTATION", name)]).unwrap();
+            assert_eq!(d.rmw, Rmw::Dds, "{name}");
         }
-        let zenoh = parse(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap_err();
-        assert!(zenoh.to_string().contains("DDS only so far"), "{zenoh}");
+        let zenoh = parse(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap();
+        assert_eq!(zenoh.rmw, Rmw::Zenoh);
         let other = parse(&[("RMW_IMPLEMENTATION", "rmw_iceoryx_cpp")]).unwrap_err();
         assert!(other.to_string().contains("\"rmw_iceoryx_cpp\""), "{other}");
     }

@@ -1,15 +1,18 @@
-//! Delivery inside one process, beside DDS (what rclcpp calls intra-process communication).
-//! Nodes launched in one process each have a DDS participant of their own, so a message between
-//! them crossed loopback UDP: RTPS fragments, the kernel, reassembly and copies. Here a node's
-//! publisher hands each message, as the CDR payload DDS would carry, straight to this process's
-//! subscriptions on its topic and to taps (the recorder's), and writes it to DDS only when a
-//! reader outside this process is on the topic, or when the topic is latched (DDS then keeps its
-//! history for late joiners).
+//! Delivery inside one process, beside DDS or Zenoh (what rclcpp calls intra-process
+//! communication).
 //!
-//! Subscriptions keep their DDS readers, so ROS tools see them and writers in other processes
-//! reach them; what they hear over DDS from this process's writers they drop, having had it
+//! Nodes launched in one process each have a participant (or Zenoh session) of their own, so
+//! a message between them crossed the loopback: RTPS fragments, the kernel, reassembly and
+//! copies. Here a node's publisher hands each message, as the CDR payload DDS would carry,
+//! straight to this process's subscriptions on its topic and to taps (the recorder's), and
+//! writes it to the middleware only when a reader outside this process is on the topic, or when
+//! the topic is latched (DDS, or Zenoh's publisher cache, then keeps its history for late
+//! joiners).
+//!
+//! Subscriptions keep their middleware readers, so ROS tools see them and writers in other
+//! processes reach them; what they hear from this process's writers they drop, having had it
 //! here. A tap is per writer, named by its GUID, so that a recorder can tell the writers it may
-//! tap from those it must hear over DDS. A latched writer hands a new subscription or tap its
+//! tap from those it must hear. A latched writer hands a new subscription or tap its
 //! history first, as DDS does a late-joining transient-local reader.
 //!
 //! A writer reaches a subscription here as DDS would reach its reader: the same domain, topic
@@ -25,6 +28,39 @@ use futures::{Stream, StreamExt};
 use ros2_client::qos::{Durability, History};
 use ros2_client::{Gid, MessageInfo, QosProfile, ROSTime, ReadError, ReadResult, WriteError};
 use rustdds::{discovery::SubscriptionBuiltinTopicData, DomainParticipant, QosPolicies, GUID};
+
+/// The middleware beyond this process: whose readers a writer must serve there.
+#[derive(Clone)]
+pub(crate) enum World {
+    Dds(DomainParticipant),
+    Zenoh(a2v_zenoh::Session),
+}
+
+impl World {
+    fn domain(&self) -> u16 {
+        match self {
+            World::Dds(participant) => participant.domain_id(),
+            World::Zenoh(session) => session.domain(),
+        }
+    }
+}
+
+/// A node's way out of the process for one topic's messages.
+pub(crate) enum Outlet<M: Message> {
+    Dds(ros2_client::Publisher<M>, DomainParticipant),
+    Zenoh(a2v_zenoh::Publisher, a2v_zenoh::Session),
+}
+
+/// And the way in.
+pub(crate) enum Inlet<M: Message> {
+    Dds(ros2_client::Subscription<M>, DomainParticipant),
+    Zenoh(a2v_zenoh::Subscriber, a2v_zenoh::Session),
+}
+
+/// The GUID an endpoint is known by here: DDS's, or for Zenoh its GID's 16 bytes.
+fn zenoh_guid(gid: [u8; 16]) -> GUID {
+    GUID::from_bytes(gid)
+}
 use tokio::sync::Notify;
 
 /// One message as published: its CDR payload (encapsulation header included), who sent it, when.
@@ -124,9 +160,9 @@ struct Writer {
     type_name: &'static str,
     /// How many samples a latched writer keeps for late joiners (0: volatile).
     latched_depth: usize,
-    /// The QoS its DDS writer offers, which a DDS reader's request must be satisfied by.
+    /// The QoS its writer offers, which a reader's request must be satisfied by.
     offered: QosPolicies,
-    participant: DomainParticipant,
+    world: World,
     state: Mutex<State>,
 }
 
@@ -148,18 +184,35 @@ impl Writer {
         self.state().inboxes.len() + self.remote_readers(dds_type)
     }
 
-    /// Readers that DDS must serve: those not of this process that match this writer, as DDS
-    /// matches them: the topic, the type, and a QoS request the writer's offer satisfies (a
-    /// reader that asks a volatile writer for transient-local durability hears nothing of it,
-    /// so it must not count as one waited for).
+    /// Readers that the middleware must serve: those not of this process that match this
+    /// writer.
     fn remote_readers(&self, dds_type: &str) -> usize {
+        match &self.world {
+            World::Dds(participant) => self.dds_readers(participant, dds_type),
+            // rmw_zenoh matches by topic and type alone; a session's own subscriptions are
+            // this process's.
+            World::Zenoh(session) => {
+                let ros_topic = self.topic.strip_prefix("rt").unwrap_or(&self.topic);
+                session.graph().count(
+                    a2v_zenoh::EntityKind::Subscription,
+                    ros_topic,
+                    Some(session.zid()),
+                )
+            }
+        }
+    }
+
+    /// The DDS readers of other processes that DDS matches with this writer: the topic, the
+    /// type, and a QoS request the writer's offer satisfies (a reader that asks a volatile
+    /// writer for transient-local durability hears nothing of it, so it must not count as one
+    /// waited for).
+    fn dds_readers(&self, participant: &DomainParticipant, dds_type: &str) -> usize {
         let matches = |r: &SubscriptionBuiltinTopicData| {
             *r.topic_name() == self.topic
                 && r.type_name() == dds_type
                 && self.offered.compliance_failure_wrt(&r.qos()).is_none()
         };
-        let on_topic: Vec<GUID> = self
-            .participant
+        let on_topic: Vec<GUID> = participant
             .discovered_readers()
             .iter()
             .filter(|r| matches(&r.subscription_topic_data))
@@ -200,7 +253,7 @@ struct Reader {
 
 impl Reader {
     fn hears(&self, writer: &Writer) -> bool {
-        self.domain == writer.participant.domain_id()
+        self.domain == writer.world.domain()
             && self.topic == writer.topic
             && self.type_name == writer.type_name
             && writer
@@ -242,7 +295,7 @@ impl Watcher {
     /// Taps `writer` for this watcher if it wants it.
     fn offer(&self, writer: &Writer) {
         let Some(info) = writer.info() else { return };
-        if self.domain == writer.participant.domain_id() && (self.wants)(&info) {
+        if self.domain == writer.world.domain() && (self.wants)(&info) {
             let inbox = Inbox::new(DEPTH);
             writer.attach(&inbox, true);
             // A closed feed is a recording that ended: nothing to tap for.
@@ -321,33 +374,34 @@ impl Tap {
     }
 }
 
-/// A node's publisher: this process's subscriptions and taps, and DDS for the world.
+/// A node's publisher: this process's subscriptions and taps, and DDS or Zenoh for the world.
 pub struct Publisher<M: Message> {
-    dds: ros2_client::Publisher<M>,
+    outlet: Outlet<M>,
     writer: Arc<Writer>,
     sequence: AtomicI64,
 }
 
 impl<M: Message> Publisher<M> {
-    pub(crate) fn new(
-        dds: ros2_client::Publisher<M>,
-        qos: &QosProfile,
-        topic: &str,
-        participant: DomainParticipant,
-    ) -> Self {
+    /// `topic` is the DDS topic name, `rt/...`, also over Zenoh (where it names the writer).
+    pub(crate) fn new(outlet: Outlet<M>, qos: &QosProfile, topic: &str) -> Self {
         let latched_depth = match (qos.durability, qos.history) {
             (Durability::TransientLocal, History::KeepLast { depth }) => depth.clamp(1, DEPTH),
             (Durability::TransientLocal, History::KeepAll) => DEPTH,
             _ => 0,
         };
-        let guid = dds.guid();
+        let (guid, world) = match &outlet {
+            Outlet::Dds(dds, participant) => (dds.guid(), World::Dds(participant.clone())),
+            Outlet::Zenoh(zenoh, session) => {
+                (zenoh_guid(zenoh.gid()), World::Zenoh(session.clone()))
+            }
+        };
         let writer = Arc::new(Writer {
             guid,
             topic: topic.to_owned(),
             type_name: M::TYPE_NAME,
             latched_depth,
             offered: QosPolicies::from(qos),
-            participant,
+            world,
             state: Mutex::default(),
         });
         let mut registry = Registry::lock();
@@ -359,7 +413,7 @@ impl<M: Message> Publisher<M> {
         }
         registry.writers.push(Arc::downgrade(&writer));
         Publisher {
-            dds,
+            outlet,
             writer,
             sequence: AtomicI64::new(0),
         }
@@ -369,8 +423,8 @@ impl<M: Message> Publisher<M> {
         self.writer.guid
     }
 
-    /// This process's subscriptions and taps, and the DDS readers of other processes that
-    /// match this writer.
+    /// This process's subscriptions and taps, and the readers of other processes that match
+    /// this writer.
     pub fn subscription_count(&self) -> usize {
         self.writer.readers(&M::dds_type_name())
     }
@@ -383,24 +437,37 @@ impl<M: Message> Publisher<M> {
         move || writer.upgrade().map_or(0, |w| w.readers(&dds_type))
     }
 
-    /// Publishes `message` to this process's subscriptions and taps, and to DDS where a reader
-    /// of another process is on the topic or the topic is latched.
+    /// Publishes `message` to this process's subscriptions and taps, and to the middleware
+    /// where a reader of another process is on the topic or the topic is latched.
     pub async fn async_publish(&self, message: M) -> Result<(), WriteError<M>> {
         let latched = self.writer.latched_depth > 0;
-        if latched || !self.writer.state().inboxes.is_empty() {
+        let local = latched || !self.writer.state().inboxes.is_empty();
+        let remote = latched || self.writer.remote_readers(&M::dds_type_name()) > 0;
+        // Serialized once for both, where either takes CDR (DDS serializes its own).
+        let takes_cdr = local || (remote && matches!(self.outlet, Outlet::Zenoh(..)));
+        let cdr = takes_cdr.then(|| Arc::new(a2v_msgs::to_cdr(&message)));
+        if let (true, Some(cdr)) = (local, &cdr) {
             let sequence = self.sequence.fetch_add(1, Ordering::Relaxed) + 1;
-            let sample = Sample {
+            self.deliver(Sample {
                 writer: self.writer.guid,
                 sequence,
                 publish_time: now_nanos(),
-                cdr: Arc::new(a2v_msgs::to_cdr(&message)),
-            };
-            self.deliver(sample);
+                cdr: cdr.clone(),
+            });
         }
-        if latched || self.writer.remote_readers(&M::dds_type_name()) > 0 {
-            self.dds.async_publish(message).await?;
+        if !remote {
+            return Ok(());
         }
-        Ok(())
+        match &self.outlet {
+            Outlet::Dds(dds, _) => dds.async_publish(message).await,
+            Outlet::Zenoh(zenoh, _) => {
+                let cdr = cdr.map_or_else(|| a2v_msgs::to_cdr(&message), Arc::unwrap_or_clone);
+                zenoh.put(cdr).await.map_err(|e| WriteError::Middleware {
+                    reason: format!("{e:#}"),
+                    data: message,
+                })
+            }
+        }
     }
 
     fn deliver(&self, sample: Sample) {
@@ -418,27 +485,27 @@ impl<M: Message> Publisher<M> {
     }
 }
 
-/// A node's subscription: this process's writers directly, the others' over DDS.
+/// A node's subscription: this process's writers directly, the others' over DDS or Zenoh.
 pub struct Subscription<M: Message> {
-    dds: ros2_client::Subscription<M>,
+    inlet: Inlet<M>,
     reader: Arc<Reader>,
 }
 
 impl<M: Message> Subscription<M> {
-    pub(crate) fn new(
-        dds: ros2_client::Subscription<M>,
-        qos: &QosProfile,
-        topic: &str,
-        participant: &DomainParticipant,
-    ) -> Self {
+    /// `topic` is the DDS topic name, `rt/...`, as for [`Publisher::new`].
+    pub(crate) fn new(inlet: Inlet<M>, qos: &QosProfile, topic: &str) -> Self {
         let depth = match qos.history {
             History::KeepLast { depth } => depth,
             History::KeepAll => DEPTH,
         };
         let with_history = qos.durability == Durability::TransientLocal;
+        let (guid, domain) = match &inlet {
+            Inlet::Dds(dds, participant) => (dds.guid(), participant.domain_id()),
+            Inlet::Zenoh(zenoh, session) => (zenoh_guid(zenoh.gid()), session.domain()),
+        };
         let reader = Arc::new(Reader {
-            guid: dds.guid(),
-            domain: participant.domain_id(),
+            guid,
+            domain,
             topic: topic.to_owned(),
             type_name: M::TYPE_NAME,
             with_history,
@@ -450,7 +517,7 @@ impl<M: Message> Subscription<M> {
             writer.attach(&reader.inbox, with_history);
         }
         registry.readers.push(Arc::downgrade(&reader));
-        Subscription { dds, reader }
+        Subscription { inlet, reader }
     }
 
     /// Messages of this process's writers dropped so far, the oldest first, because more
@@ -459,16 +526,34 @@ impl<M: Message> Subscription<M> {
         self.reader.inbox.dropped.load(Ordering::Relaxed)
     }
 
-    /// Messages as they arrive, from this process and over DDS.
+    /// Messages as they arrive, from this process and over the middleware.
     pub fn async_stream(&self) -> impl Stream<Item = ReadResult<(M, MessageInfo)>> + '_ {
-        let over_dds = self.dds.async_stream().filter(|r| {
+        let remote = match &self.inlet {
+            Inlet::Dds(dds, _) => dds.async_stream().left_stream(),
+            Inlet::Zenoh(zenoh, _) => futures::stream::unfold(zenoh, |zenoh| async move {
+                let received = zenoh.recv().await?;
+                Some((received.map_err(|e| format!("{e:#}")), zenoh))
+            })
+            .map(|received| match received {
+                Ok(r) => decode::<M>(Sample {
+                    writer: zenoh_guid(r.attachment.gid),
+                    sequence: r.attachment.sequence,
+                    publish_time: r.attachment.source_time.max(0) as u64,
+                    cdr: Arc::new(r.cdr),
+                }),
+                Err(reason) => Err(ReadError::Middleware { reason }),
+            })
+            .right_stream(),
+        };
+        // What this process's writers send is had from them directly.
+        let remote = remote.filter(|r| {
             std::future::ready(!matches!(r, Ok((_, info)) if is_local_gid(info.publisher_gid())))
         });
         let inbox = &self.reader.inbox;
         let in_process = futures::stream::unfold((), move |()| async move {
             Some((decode::<M>(inbox.pop().await), ()))
         });
-        futures::stream::select(over_dds, in_process)
+        futures::stream::select(remote, in_process)
     }
 }
 

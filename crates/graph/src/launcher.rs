@@ -14,9 +14,9 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
+use crate::context::Context;
 use anyhow::{bail, Context as _, Result};
 use futures::future::BoxFuture;
-use ros2_client::Context;
 
 use crate::args::NodeArgs;
 use crate::launch::LaunchNode;

@@ -1,16 +1,19 @@
 //! A named node on the shared context, with its checked parameters, its remappings, typed
-//! publish/subscribe helpers and logging to stderr and /rosout.
+//! publish/subscribe helpers and logging to stderr and /rosout, over DDS or Zenoh.
+
+use std::sync::Arc;
 
 use a2v_msgs::builtin_interfaces::Time;
+use a2v_msgs::rcl_interfaces::Log;
 use a2v_msgs::Message;
 use anyhow::{Context as _, Result};
-use ros2_client::{
-    rosout::RosoutRaw, Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
-};
+use ros2_client::qos::{Durability, History};
+use ros2_client::{rosout::RosoutRaw, MessageTypeName, Name, NodeName, NodeOptions, QosProfile};
 use rustdds::TopicDescription as _;
 
 use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
-use crate::in_process::{Publisher, Subscription};
+use crate::context::Context;
+use crate::in_process::{Inlet, Outlet, Publisher, Subscription};
 use crate::params::{from_params_file, ParamSpec, Params};
 use crate::shutdown::Shutdown;
 use crate::wiring::{Endpoint, Wiring};
@@ -33,8 +36,21 @@ pub fn resolve_params(
     Ok((fqn, params))
 }
 
+/// A node as its middleware has it.
+enum Middleware {
+    /// With its participant and its parameter services' task (boxed: ros2-client's node is
+    /// large).
+    Dds(
+        Box<ros2_client::Node>,
+        rustdds::DomainParticipant,
+        tokio::task::JoinHandle<()>,
+    ),
+    /// With its /rosout publisher.
+    Zenoh(a2v_zenoh::Node, Arc<Publisher<Log>>),
+}
+
 pub struct Node {
-    inner: ros2_client::Node,
+    middleware: Middleware,
     context: Context,
     fqn: String,
     base_name: String,
@@ -43,7 +59,6 @@ pub struct Node {
     params: Params,
     shutdown: Shutdown,
     wiring: Wiring,
-    services: tokio::task::JoinHandle<()>,
     enclave: Option<String>,
 }
 
@@ -64,29 +79,18 @@ impl Node {
             crate::logging::set_level(level);
         }
 
-        let options = params.iter().fold(
-            // Served by crate::param_services instead, with descriptions and ranges.
-            NodeOptions::new()
-                .enable_rosout(true)
-                .start_parameter_services(false),
-            |o, (name, value)| o.declare_parameter(name, value.clone()),
-        );
-        let node_name = NodeName::new(&namespace, &base_name)
-            .map_err(|e| anyhow::anyhow!("invalid node name {fqn}: {e:?}"))?;
-        let mut inner = context
-            .new_node(node_name, options)
-            .map_err(|e| anyhow::anyhow!("cannot create node {fqn}: {e:?}"))?;
-        let services =
-            crate::param_services::serve(&mut inner, &fqn, specs.to_vec(), params.clone())?;
-        let spinner = inner
-            .spinner()
-            .map_err(|e| anyhow::anyhow!("cannot start the spinner of {fqn}: {e:?}"))?;
-        tokio::spawn(async move {
-            if let Err(e) = spinner.spin().await {
-                eprintln!("spinner stopped: {e:?}");
+        let middleware = match context {
+            Context::Dds(dds) => {
+                let (node, services) = dds_node(dds, &namespace, &base_name, &fqn, specs, &params)?;
+                Middleware::Dds(Box::new(node), dds.domain_participant(), services)
             }
-        });
-        crate::logging::add_sink(&fqn, inner.logging_handle());
+            Context::Zenoh(session) => {
+                let enclave = args.enclave.as_deref().unwrap_or("/");
+                let node = session.node(enclave, &namespace, &base_name)?;
+                let rosout = zenoh_publisher(&node, "/rosout", &rosout_qos())?;
+                Middleware::Zenoh(node, Arc::new(rosout))
+            }
+        };
         let resolve = |n: &str| resolve_name(n, &namespace, &base_name);
         let remaps = args
             .remaps
@@ -94,7 +98,7 @@ impl Node {
             .map(|(from, to)| (resolve(from), resolve(to)))
             .collect();
         Ok(Node {
-            inner,
+            middleware,
             context: context.clone(),
             fqn,
             base_name,
@@ -103,7 +107,6 @@ impl Node {
             params,
             shutdown,
             wiring: Wiring::default(),
-            services,
             enclave: args.enclave.clone(),
         })
     }
@@ -139,8 +142,14 @@ impl Node {
         &self.wiring
     }
 
-    pub fn ros(&mut self) -> &mut ros2_client::Node {
-        &mut self.inner
+    /// The ros2-client node, for what needs DDS itself (benchmarks of it).
+    pub fn ros(&mut self) -> Result<&mut ros2_client::Node> {
+        match &mut self.middleware {
+            Middleware::Dds(node, ..) => Ok(node),
+            Middleware::Zenoh(..) => {
+                anyhow::bail!("{} runs over Zenoh, not DDS", self.fqn)
+            }
+        }
     }
 
     /// The absolute topic name `name` resolves to, remappings applied.
@@ -153,6 +162,7 @@ impl Node {
             .unwrap_or(resolved)
     }
 
+    /// The DDS topic `name` resolves to (a DDS node's).
     pub fn topic(
         &mut self,
         name: &str,
@@ -160,24 +170,23 @@ impl Node {
         qos: &QosProfile,
     ) -> Result<rustdds::Topic> {
         let resolved = self.resolve(name);
-        let (package, ty) = type_name
-            .split_once("/msg/")
-            .with_context(|| format!("type {type_name} is not pkg/msg/Type"))?;
-        let ros_name = Name::parse(&resolved)
-            .map_err(|e| anyhow::anyhow!("invalid topic name {resolved}: {e:?}"))?;
-        self.inner
-            .create_topic(&ros_name, MessageTypeName::new(package, ty), qos)
-            .map_err(|e| anyhow::anyhow!("cannot create topic {resolved}: {e:?}"))
+        dds_topic(self.ros()?, &resolved, type_name, qos)
     }
 
     pub fn publisher<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>> {
-        let topic = self.topic(name, M::TYPE_NAME, &qos)?;
-        let dds = self
-            .inner
-            .create_publisher(&topic, Some(qos.clone()))
-            .map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))?;
-        let publisher = Publisher::new(dds, &qos, &topic.name(), self.context.domain_participant());
-        let endpoint = Endpoint::new(&self.resolve(name), M::TYPE_NAME, &qos);
+        let resolved = self.resolve(name);
+        let publisher = match &mut self.middleware {
+            Middleware::Dds(node, participant, _) => {
+                let topic = dds_topic(node, &resolved, M::TYPE_NAME, &qos)?;
+                let writer = node
+                    .create_publisher(&topic, Some(qos.clone()))
+                    .map_err(|e| anyhow::anyhow!("cannot publish {name}: {e:?}"))?;
+                let outlet = Outlet::Dds(writer, participant.clone());
+                Publisher::new(outlet, &qos, &topic.name())
+            }
+            Middleware::Zenoh(node, _) => zenoh_publisher(node, &resolved, &qos)?,
+        };
+        let endpoint = Endpoint::new(&resolved, M::TYPE_NAME, &qos);
         self.wiring
             .publishes(endpoint, Box::new(publisher.reader_counter()));
         Ok(publisher)
@@ -188,19 +197,25 @@ impl Node {
         name: &str,
         qos: QosProfile,
     ) -> Result<Subscription<M>> {
-        let topic = self.topic(name, M::TYPE_NAME, &qos)?;
-        let dds = self
-            .inner
-            .create_subscription(&topic, Some(qos.clone()))
-            .map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))?;
+        let resolved = self.resolve(name);
+        let subscription = match &mut self.middleware {
+            Middleware::Dds(node, participant, _) => {
+                let topic = dds_topic(node, &resolved, M::TYPE_NAME, &qos)?;
+                let reader = node
+                    .create_subscription(&topic, Some(qos.clone()))
+                    .map_err(|e| anyhow::anyhow!("cannot subscribe {name}: {e:?}"))?;
+                let inlet = Inlet::Dds(reader, participant.clone());
+                Subscription::new(inlet, &qos, &topic.name())
+            }
+            Middleware::Zenoh(node, _) => {
+                let reader = node.subscriber(zenoh_topic::<M>(&resolved, &qos)?)?;
+                let inlet = Inlet::Zenoh(reader, node.session().clone());
+                Subscription::new(inlet, &qos, &format!("rt{resolved}"))
+            }
+        };
         self.wiring
-            .subscribes(Endpoint::new(&self.resolve(name), M::TYPE_NAME, &qos));
-        Ok(Subscription::new(
-            dds,
-            &qos,
-            &topic.name(),
-            &self.context.domain_participant(),
-        ))
+            .subscribes(Endpoint::new(&resolved, M::TYPE_NAME, &qos));
+        Ok(subscription)
     }
 
     /// Waits until `publisher` has `count` subscribers (this process's, and DDS readers of
@@ -224,8 +239,10 @@ impl Node {
     }
 
     pub fn now(&self) -> Time {
-        let t = self.inner.time_now();
-        Time::from_nanos(t.to_nanos())
+        let since_epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Time::from_nanos(since_epoch.as_nanos() as i64)
     }
 
     #[track_caller]
@@ -257,24 +274,133 @@ impl Node {
             &self.fqn.trim_start_matches('/').replace('/', "."),
             msg,
         );
-        let ros_level = crate::logging::ros_level(level);
-        let stamp = ros2_client::builtin_interfaces::Time::now();
         let caller = std::panic::Location::caller();
-        self.inner.rosout_raw(
-            stamp,
-            ros_level,
-            &self.base_name,
-            msg,
-            caller.file(),
-            "",
-            caller.line(),
-        );
+        match &self.middleware {
+            Middleware::Dds(node, ..) => node.rosout_raw(
+                ros2_client::builtin_interfaces::Time::now(),
+                crate::logging::ros_level(level),
+                &self.base_name,
+                msg,
+                caller.file(),
+                "",
+                caller.line(),
+            ),
+            Middleware::Zenoh(_, rosout) => {
+                let log = Log {
+                    stamp: self.now(),
+                    level: log_level(level),
+                    name: self.base_name.clone(),
+                    msg: msg.to_owned(),
+                    file: caller.file().to_owned(),
+                    function: String::new(),
+                    line: caller.line(),
+                };
+                // Logging must not wait on the network; outside a runtime, stderr has it.
+                if let Ok(runtime) = tokio::runtime::Handle::try_current() {
+                    let rosout = rosout.clone();
+                    runtime.spawn(async move { rosout.async_publish(log).await });
+                }
+            }
+        }
     }
 }
 
 impl Drop for Node {
     fn drop(&mut self) {
-        self.services.abort();
+        if let Middleware::Dds(.., services) = &self.middleware {
+            services.abort();
+        }
         crate::logging::remove_sink(&self.fqn);
+    }
+}
+
+/// A ros2-client node with its parameters declared and served, and its spinner started.
+fn dds_node(
+    context: &ros2_client::Context,
+    namespace: &str,
+    base_name: &str,
+    fqn: &str,
+    specs: &[ParamSpec],
+    params: &Params,
+) -> Result<(ros2_client::Node, tokio::task::JoinHandle<()>)> {
+    let options = params.iter().fold(
+        // Served by crate::param_services instead, with descriptions and ranges.
+        NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(false),
+        |o, (name, value)| o.declare_parameter(name, value.clone()),
+    );
+    let node_name = NodeName::new(namespace, base_name)
+        .map_err(|e| anyhow::anyhow!("invalid node name {fqn}: {e:?}"))?;
+    let mut node = context
+        .new_node(node_name, options)
+        .map_err(|e| anyhow::anyhow!("cannot create node {fqn}: {e:?}"))?;
+    let services = crate::param_services::serve(&mut node, fqn, specs.to_vec(), params.clone())?;
+    let spinner = node
+        .spinner()
+        .map_err(|e| anyhow::anyhow!("cannot start the spinner of {fqn}: {e:?}"))?;
+    tokio::spawn(async move {
+        if let Err(e) = spinner.spin().await {
+            eprintln!("spinner stopped: {e:?}");
+        }
+    });
+    crate::logging::add_sink(fqn, node.logging_handle());
+    Ok((node, services))
+}
+
+/// The DDS topic of a node's resolved topic name.
+fn dds_topic(
+    node: &mut ros2_client::Node,
+    resolved: &str,
+    type_name: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic> {
+    let (package, ty) = type_name
+        .split_once("/msg/")
+        .with_context(|| format!("type {type_name} is not pkg/msg/Type"))?;
+    let ros_name = Name::parse(resolved)
+        .map_err(|e| anyhow::anyhow!("invalid topic name {resolved}: {e:?}"))?;
+    node.create_topic(&ros_name, MessageTypeName::new(package, ty), qos)
+        .map_err(|e| anyhow::anyhow!("cannot create topic {resolved}: {e:?}"))
+}
+
+fn zenoh_publisher<M: Message>(
+    node: &a2v_zenoh::Node,
+    resolved: &str,
+    qos: &QosProfile,
+) -> Result<Publisher<M>> {
+    let writer = node.publisher(zenoh_topic::<M>(resolved, qos)?)?;
+    let outlet = Outlet::Zenoh(writer, node.session().clone());
+    Ok(Publisher::new(outlet, qos, &format!("rt{resolved}")))
+}
+
+/// A topic as rmw_zenoh names it: name, DDS type, type hash and QoS.
+fn zenoh_topic<M: Message>(resolved: &str, qos: &QosProfile) -> Result<a2v_zenoh::TopicInfo> {
+    let type_hash = a2v_msgs::type_hash(M::TYPE_NAME)
+        .with_context(|| format!("no type hash for {}", M::TYPE_NAME))?;
+    Ok(a2v_zenoh::TopicInfo {
+        name: resolved.to_owned(),
+        dds_type: M::dds_type_name(),
+        type_hash,
+        qos: crate::qos::to_zenoh(qos),
+    })
+}
+
+fn log_level(level: LogLevel) -> u8 {
+    match level {
+        LogLevel::Debug => Log::DEBUG,
+        LogLevel::Info => Log::INFO,
+        LogLevel::Warn => Log::WARN,
+        LogLevel::Error => Log::ERROR,
+        LogLevel::Fatal => Log::FATAL,
+    }
+}
+
+/// /rosout's QoS, as rcl's: reliable, transient local, the newest 1000.
+fn rosout_qos() -> QosProfile {
+    QosProfile {
+        durability: Durability::TransientLocal,
+        history: History::KeepLast { depth: 1000 },
+        ..crate::qos::reliable()
     }
 }

@@ -231,7 +231,7 @@ mod tests {
         }
     }
 
-    fn context() -> ros2_client::Context {
+    fn context() -> crate::Context {
         crate::context(&Discovery::localhost(122)).unwrap()
     }
 
@@ -287,6 +287,8 @@ mod tests {
         )
         .unwrap();
         let mut asker = context()
+            .dds()
+            .unwrap()
             .new_node(NodeName::new("/", "asker").unwrap(), NodeOptions::new())
             .unwrap();
         let spinner = asker.spinner().unwrap();

@@ -36,3 +36,56 @@ pub fn by_name(name: &str) -> Option<QosProfile> {
         _ => None,
     }
 }
+
+/// A profile as rmw_zenoh's token writes it.
+pub fn to_zenoh(qos: &QosProfile) -> a2v_zenoh::Qos {
+    let (keep_all, depth) = match qos.history {
+        History::KeepAll => (true, 0),
+        History::KeepLast { depth } => (false, depth.max(1)),
+    };
+    a2v_zenoh::Qos {
+        reliable: !matches!(qos.reliability, Reliability::BestEffort),
+        transient_local: qos.durability == Durability::TransientLocal,
+        keep_all,
+        depth,
+    }
+}
+
+/// And read back.
+pub fn from_zenoh(qos: &a2v_zenoh::Qos) -> QosProfile {
+    let profile = if qos.reliable {
+        reliable()
+    } else {
+        sensor_data()
+    };
+    let durability = if qos.transient_local {
+        Durability::TransientLocal
+    } else {
+        Durability::Volatile
+    };
+    let history = if qos.keep_all {
+        History::KeepAll
+    } else {
+        History::KeepLast {
+            depth: qos.depth.max(1),
+        }
+    };
+    profile.durability(durability).history(history)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn profiles_survive_rmw_zenohs_qos_form() {
+        let keep_all = reliable().history(History::KeepAll);
+        for profile in [reliable(), sensor_data(), latched(), keep_all] {
+            let back = from_zenoh(&to_zenoh(&profile));
+            assert_eq!(
+                (back.reliability, back.durability, back.history),
+                (profile.reliability, profile.durability, profile.history)
+            );
+        }
+    }
+}

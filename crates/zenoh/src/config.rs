@@ -44,6 +44,18 @@ pub fn session_from_vars(var: impl Fn(&str) -> Option<String>) -> Result<Config>
     from_vars(SESSION_DEFAULTS, "ZENOH_SESSION_CONFIG_URI", var)
 }
 
+/// How many times a node looks for its router before it goes on without (rmw_zenoh's
+/// `ZENOH_ROUTER_CHECK_ATTEMPTS`, default 1; 0: until one answers; below 0: it does not look).
+pub fn router_check_attempts(var: impl Fn(&str) -> Option<String>) -> Result<i64> {
+    match var("ZENOH_ROUTER_CHECK_ATTEMPTS").filter(|v| !v.trim().is_empty()) {
+        None => Ok(1),
+        Some(v) => v
+            .trim()
+            .parse()
+            .with_context(|| format!("ZENOH_ROUTER_CHECK_ATTEMPTS={v:?} is not a whole number")),
+    }
+}
+
 pub fn router_from_env() -> Result<Config> {
     from_vars(ROUTER_DEFAULTS, "ZENOH_ROUTER_CONFIG_URI", |n| {
         std::env::var(n).ok()
@@ -99,6 +111,19 @@ mod tests {
         assert_eq!(
             config.get_json("scouting/multicast/enabled").unwrap(),
             "false"
+        );
+    }
+
+    #[test]
+    fn router_check_attempts_default_to_one_and_bad_ones_are_named() {
+        let lookup = |value: &'static str| move |_: &str| Some(value.to_owned());
+        assert_eq!(router_check_attempts(|_| None).unwrap(), 1);
+        assert_eq!(router_check_attempts(lookup("-1")).unwrap(), -1);
+        let bad = router_check_attempts(lookup("often")).unwrap_err();
+        assert!(
+            bad.to_string()
+                .contains("ZENOH_ROUTER_CHECK_ATTEMPTS=\"often\""),
+            "{bad}"
         );
     }
 

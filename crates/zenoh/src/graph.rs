@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::Result;
 use tokio::sync::watch;
 use zenoh::sample::SampleKind;
+use zenoh::Wait as _;
 
 use crate::keys::{Entity, EntityKind, ADMIN_SPACE};
 
@@ -19,7 +20,7 @@ pub struct Graph {
 }
 
 impl Graph {
-    pub(crate) async fn watch(session: &zenoh::Session, domain: u16) -> Result<Graph> {
+    pub(crate) fn watch(session: &zenoh::Session, domain: u16) -> Result<Graph> {
         let entities: Arc<Mutex<BTreeMap<String, Entity>>> = Arc::default();
         let changes = watch::Sender::new(0);
         let (into, told) = (entities.clone(), changes.clone());
@@ -43,7 +44,7 @@ impl Graph {
                 drop(entities);
                 told.send_modify(|n| *n += 1);
             })
-            .await
+            .wait()
             .map_err(|e| anyhow::anyhow!("cannot watch the ROS graph on Zenoh: {e}"))?;
         Ok(Graph {
             entities,

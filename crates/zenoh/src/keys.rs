@@ -177,6 +177,11 @@ pub struct Entity {
 }
 
 impl Entity {
+    /// The key of its token.
+    pub fn key(&self) -> String {
+        liveliness_key(self.domain, &self.ids, self.kind, self.topic.as_ref())
+    }
+
     pub fn parse(key: &str) -> Option<Entity> {
         let parts: Vec<&str> = key.split('/').collect();
         if parts.first() != Some(&ADMIN_SPACE) || parts.len() < 9 {
@@ -270,6 +275,7 @@ mod tests {
         assert_eq!((parsed.domain, parsed.kind), (42, EntityKind::Publisher));
         assert_eq!(parsed.ids, ids);
         assert_eq!(parsed.topic, Some(topic));
+        assert_eq!(parsed.key(), key, "a token read back names the same key");
         let node = liveliness_key(42, &ids, EntityKind::Node, None);
         assert_eq!(Entity::parse(&node).unwrap().topic, None);
         assert_eq!(Entity::parse("@ros2_lv/42/8b2f"), None);

@@ -20,6 +20,7 @@ use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::qos::{CongestionControl, Reliability};
 use zenoh::sample::Sample;
+use zenoh::Wait as _;
 use zenoh_ext::{
     AdvancedPublisher, AdvancedPublisherBuilderExt as _, AdvancedSubscriber,
     AdvancedSubscriberBuilderExt as _, CacheConfig, HistoryConfig,
@@ -58,16 +59,20 @@ struct SessionInner {
 
 impl Session {
     /// A peer session on `domain`, configured from the environment (see [`config`]).
-    pub async fn open(domain: u16) -> Result<Session> {
-        Session::with_config(domain, config::session_from_env()?).await
+    ///
+    /// Declarations here and on nodes block until Zenoh has made them (briefly: no network
+    /// round trip), so that nodes can be built outside async code; inside it, they need Tokio's
+    /// multi-threaded runtime, as Zenoh does.
+    pub fn open(domain: u16) -> Result<Session> {
+        Session::with_config(domain, config::session_from_env()?)
     }
 
-    pub async fn with_config(domain: u16, config: zenoh::Config) -> Result<Session> {
-        let session = z(zenoh::open(config).await, || {
+    pub fn with_config(domain: u16, config: zenoh::Config) -> Result<Session> {
+        let session = z(zenoh::open(config).wait(), || {
             "cannot open a Zenoh session".into()
         })?;
         let zid = session.zid().to_string();
-        let graph = Graph::watch(&session, domain).await?;
+        let graph = Graph::watch(&session, domain)?;
         Ok(Session {
             inner: Arc::new(SessionInner {
                 session,
@@ -89,12 +94,33 @@ impl Session {
     }
 
     /// The Zenoh routers this session is connected to.
-    pub async fn routers(&self) -> usize {
-        self.inner.session.info().routers_zid().await.count()
+    pub fn routers(&self) -> usize {
+        self.inner.session.info().routers_zid().wait().count()
+    }
+
+    /// Whether a router is connected, checked as rmw_zenoh checks (`ZENOH_ROUTER_CHECK_ATTEMPTS`):
+    /// `attempts` times a second apart; 0, until one is; below 0, not at all (true).
+    pub fn router_check(&self, attempts: i64) -> bool {
+        let mut tried = 0;
+        loop {
+            if attempts < 0 || self.routers() > 0 {
+                return true;
+            }
+            tried += 1;
+            if attempts > 0 && tried >= attempts {
+                return false;
+            }
+            std::thread::sleep(std::time::Duration::from_secs(1));
+        }
+    }
+
+    /// This session's Zenoh id, as its tokens name it.
+    pub fn zid(&self) -> &str {
+        &self.inner.zid
     }
 
     /// Declares a node: its token makes it seen by `ros2 node list`.
-    pub async fn node(&self, enclave: &str, namespace: &str, name: &str) -> Result<Node> {
+    pub fn node(&self, enclave: &str, namespace: &str, name: &str) -> Result<Node> {
         let node_id = self.inner.next_node.fetch_add(1, Ordering::Relaxed);
         let ids = keys::EntityIds {
             zid: self.inner.zid.clone(),
@@ -104,14 +130,12 @@ impl Session {
             namespace: namespace.to_owned(),
             node: name.to_owned(),
         };
-        let token = self
-            .token(keys::liveliness_key(
-                self.domain(),
-                &ids,
-                EntityKind::Node,
-                None,
-            ))
-            .await?;
+        let token = self.token(keys::liveliness_key(
+            self.domain(),
+            &ids,
+            EntityKind::Node,
+            None,
+        ))?;
         Ok(Node {
             session: self.clone(),
             ids,
@@ -121,12 +145,20 @@ impl Session {
         })
     }
 
-    async fn token(&self, key: String) -> Result<LivelinessToken> {
-        let declared = self.inner.session.liveliness().declare_token(&key).await;
+    fn token(&self, key: String) -> Result<LivelinessToken> {
+        let declared = self.inner.session.liveliness().declare_token(&key).wait();
         z(declared, || {
             format!("cannot declare the liveliness token {key}")
         })
     }
+}
+
+/// The GID this crate gives the endpoint of a liveliness token: a GID need only be unique and
+/// stable for the endpoint, and the token's digest is (rmw_zenoh's own endpoints hash theirs
+/// otherwise, and say it in their attachments).
+pub fn gid_of(token_key: &str) -> [u8; 16] {
+    let digest = Sha256::digest(token_key.as_bytes());
+    digest[..16].try_into().expect("16 of 32 bytes")
 }
 
 /// A node of a session: it numbers its endpoints and names them in their tokens.
@@ -138,15 +170,19 @@ pub struct Node {
 }
 
 impl Node {
+    /// The session the node is of.
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
     fn endpoint(&self, kind: EntityKind, topic: &TopicInfo) -> (String, [u8; 16]) {
         let ids = keys::EntityIds {
             entity_id: self.next_entity.fetch_add(1, Ordering::Relaxed),
             ..self.ids.clone()
         };
         let key = keys::liveliness_key(self.session.domain(), &ids, kind, Some(topic));
-        // A GID need only be unique and stable for the endpoint: its token's digest.
-        let digest = Sha256::digest(key.as_bytes());
-        (key, digest[..16].try_into().expect("16 of 32 bytes"))
+        let gid = gid_of(&key);
+        (key, gid)
     }
 
     fn data_key(&self, topic: &TopicInfo) -> String {
@@ -160,7 +196,7 @@ impl Node {
 
     /// A publisher: reliable QoS blocks while the network is congested rather than dropping;
     /// transient local keeps the newest `depth` samples for late subscribers.
-    pub async fn publisher(&self, topic: TopicInfo) -> Result<Publisher> {
+    pub fn publisher(&self, topic: TopicInfo) -> Result<Publisher> {
         let (token_key, gid) = self.endpoint(EntityKind::Publisher, &topic);
         let key = self.data_key(&topic);
         let (congestion, reliability) = if topic.qos.reliable {
@@ -183,10 +219,10 @@ impl Node {
         } else {
             builder
         };
-        let publisher = z(builder.await, || {
+        let publisher = z(builder.wait(), || {
             format!("cannot declare a publisher on {key}")
         })?;
-        let token = self.session.token(token_key).await?;
+        let token = self.session.token(token_key)?;
         Ok(Publisher {
             publisher,
             gid,
@@ -197,7 +233,7 @@ impl Node {
     }
 
     /// A subscription; transient local asks the publishers it finds for what they keep.
-    pub async fn subscriber(&self, topic: TopicInfo) -> Result<Subscriber> {
+    pub fn subscriber(&self, topic: TopicInfo) -> Result<Subscriber> {
         let (token_key, gid) = self.endpoint(EntityKind::Subscription, &topic);
         // Any hash: a peer built from other message sources still names the type.
         let key = keys::topic_key(self.session.domain(), &topic.name, &topic.dds_type, "*");
@@ -216,10 +252,10 @@ impl Node {
         } else {
             builder
         };
-        let subscriber = z(builder.await, || {
+        let subscriber = z(builder.wait(), || {
             format!("cannot declare a subscriber on {key}")
         })?;
-        let token = self.session.token(token_key).await?;
+        let token = self.session.token(token_key)?;
         Ok(Subscriber {
             subscriber,
             gid,
@@ -290,22 +326,23 @@ impl Subscriber {
         &self.topic
     }
 
-    /// The next sample; an error names what was wrong with one that was not rmw_zenoh's
-    /// (no attachment, or a malformed one), and the next call goes on.
-    pub async fn recv(&self) -> Result<Received> {
-        let sample = self
-            .subscriber
-            .recv_async()
-            .await
-            .map_err(|e| anyhow!("the subscriber on {} closed: {e}", self.topic.name))?;
-        let attachment = sample
-            .attachment()
-            .with_context(|| format!("a sample on {} has no attachment", sample.key_expr()))?;
-        let attachment = Attachment::from_bytes(attachment)
-            .with_context(|| format!("a sample on {}", sample.key_expr()))?;
-        Ok(Received {
-            cdr: sample.payload().to_bytes().into_owned(),
-            attachment,
-        })
+    /// The next sample (None once the subscriber is closed); an error names what was wrong
+    /// with one that was not rmw_zenoh's (no attachment, or a malformed one), and the next
+    /// call goes on.
+    pub async fn recv(&self) -> Option<Result<Received>> {
+        let sample = self.subscriber.recv_async().await.ok()?;
+        Some(received(&sample))
     }
+}
+
+fn received(sample: &Sample) -> Result<Received> {
+    let attachment = sample
+        .attachment()
+        .with_context(|| format!("a sample on {} has no attachment", sample.key_expr()))?;
+    let attachment = Attachment::from_bytes(attachment)
+        .with_context(|| format!("a sample on {}", sample.key_expr()))?;
+    Ok(Received {
+        cdr: sample.payload().to_bytes().into_owned(),
+        attachment,
+    })
 }

@@ -5,9 +5,10 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
+use a2v_graph::Context;
 use a2v_graph::Shutdown;
 use anyhow::{Context as _, Result};
-use ros2_client::{Context, QosProfile};
+use ros2_client::QosProfile;
 use rustdds::{QosPolicies, TopicKind};
 
 use crate::metadata::BagMetadata;
@@ -70,9 +71,8 @@ pub async fn play(
         return Ok(0);
     };
 
-    let participant = context.domain_participant();
-    let publisher = participant.create_publisher(&QosPolicies::builder().build())?;
     let mut writers = HashMap::new();
+    let outlet = Outlet::new(context)?;
     for (name, t) in &topics {
         if !messages.iter().any(|m| &m.topic == name) {
             continue;
@@ -84,31 +84,15 @@ pub async fn play(
             .unwrap_or_else(a2v_graph::qos::reliable);
         let dds_type = a2v_msgs::dds_type_name(&t.type_name)
             .with_context(|| format!("{name} has type {:?}, not pkg/msg/Type", t.type_name))?;
-        let topic = participant.create_topic(
-            format!("rt{name}"),
-            dds_type,
-            &QosPolicies::from(&qos),
-            TopicKind::NoKey,
-        )?;
-        let writer = publisher.create_datawriter_no_key::<RawCdr, RawAdapter>(
-            &topic,
-            Some(QosPolicies::from(&qos)),
-        )?;
-        writers.insert(name.clone(), writer);
+        writers.insert(
+            name.clone(),
+            outlet.writer(name, &t.type_name, dds_type, &qos)?,
+        );
     }
     if let Some(limit) = options.wait_for_subscribers {
         // A volatile subscriber only gets what is sent after it matched: wait for one per topic.
         let deadline = tokio::time::Instant::now() + limit;
-        let unheard = || {
-            let readers = participant.discovered_readers();
-            writers.keys().any(|topic| {
-                !readers.iter().any(|r| {
-                    r.subscription_topic_data.topic_name().strip_prefix("rt")
-                        == Some(topic.as_str())
-                })
-            })
-        };
-        while unheard() {
+        while writers.keys().any(|topic| !outlet.has_subscriber(topic)) {
             if tokio::time::Instant::now() > deadline {
                 log(format!(
                     "not every topic has a subscriber after {limit:?}; playing anyway"
@@ -135,10 +119,9 @@ pub async fn play(
                 _ = tokio::time::sleep_until(start + offset) => {}
                 _ = shutdown.requested() => return Ok(sent),
             }
-            let writer = &writers[&m.topic];
-            match writer.async_write(RawCdr(m.data.clone()), None).await {
+            match writers[&m.topic].write(m.data.clone()).await {
                 Ok(()) => sent += 1,
-                Err(e) => log(format!("cannot publish a message on {}: {e:?}", m.topic)),
+                Err(e) => log(format!("cannot publish a message on {}: {e:#}", m.topic)),
             }
         }
         if !options.looped || shutdown.is_triggered() {
@@ -148,14 +131,107 @@ pub async fn play(
     // Reliable subscribers may still be repairing the last samples: dropping the writers now
     // would lose them.
     for writer in writers.values() {
-        let ack = tokio::time::timeout(
-            Duration::from_secs(5),
-            writer.async_wait_for_acknowledgments(),
-        );
+        let ack = tokio::time::timeout(Duration::from_secs(5), writer.acknowledged());
         tokio::select! { _ = ack => {}, _ = shutdown.requested() => break }
     }
     // An acknowledged sample can still be lost if its writer vanishes before the subscriber's
     // application has taken it (seen with RustDDS peers): linger a moment before leaving.
     tokio::select! { _ = tokio::time::sleep(Duration::from_millis(500)) => {}, _ = shutdown.requested() => {} }
     Ok(sent)
+}
+
+/// Where the player's writers live: a DDS publisher, or a Zenoh node.
+enum Outlet {
+    Dds(rustdds::DomainParticipant, rustdds::Publisher),
+    Zenoh(a2v_zenoh::Session, a2v_zenoh::Node),
+}
+
+impl Outlet {
+    fn new(context: &Context) -> Result<Outlet> {
+        Ok(match context {
+            Context::Dds(dds) => {
+                let participant = dds.domain_participant();
+                let publisher = participant.create_publisher(&QosPolicies::builder().build())?;
+                Outlet::Dds(participant, publisher)
+            }
+            Context::Zenoh(session) => {
+                let node = session.node("/", "/", "_a2v_player")?;
+                Outlet::Zenoh(session.clone(), node)
+            }
+        })
+    }
+
+    /// A raw writer of `topic` (`type_name` as ROS names it, `dds_type` as DDS does).
+    fn writer(
+        &self,
+        topic: &str,
+        type_name: &str,
+        dds_type: String,
+        qos: &QosProfile,
+    ) -> Result<Writer> {
+        Ok(match self {
+            Outlet::Dds(participant, publisher) => {
+                let dds_topic = participant.create_topic(
+                    format!("rt{topic}"),
+                    dds_type,
+                    &QosPolicies::from(qos),
+                    TopicKind::NoKey,
+                )?;
+                let writer = publisher.create_datawriter_no_key::<RawCdr, RawAdapter>(
+                    &dds_topic,
+                    Some(QosPolicies::from(qos)),
+                )?;
+                Writer::Dds(writer)
+            }
+            Outlet::Zenoh(_, node) => {
+                let type_hash = a2v_msgs::type_hash(type_name)
+                    .with_context(|| format!("{topic}: no type hash for {type_name}"))?;
+                Writer::Zenoh(node.publisher(a2v_zenoh::TopicInfo {
+                    name: topic.to_owned(),
+                    dds_type,
+                    type_hash,
+                    qos: a2v_graph::qos::to_zenoh(qos),
+                })?)
+            }
+        })
+    }
+
+    /// Whether a subscriber of another participant or session is on `topic`.
+    fn has_subscriber(&self, topic: &str) -> bool {
+        match self {
+            Outlet::Dds(participant, _) => participant
+                .discovered_readers()
+                .iter()
+                .any(|r| r.subscription_topic_data.topic_name().strip_prefix("rt") == Some(topic)),
+            Outlet::Zenoh(session, _) => {
+                let kind = a2v_zenoh::EntityKind::Subscription;
+                session.graph().count(kind, topic, Some(session.zid())) > 0
+            }
+        }
+    }
+}
+
+enum Writer {
+    Dds(rustdds::no_key::DataWriter<RawCdr, RawAdapter>),
+    Zenoh(a2v_zenoh::Publisher),
+}
+
+impl Writer {
+    async fn write(&self, cdr: Vec<u8>) -> Result<()> {
+        match self {
+            Writer::Dds(writer) => writer
+                .async_write(RawCdr(cdr), None)
+                .await
+                .map_err(|e| anyhow::anyhow!("{e:?}")),
+            Writer::Zenoh(publisher) => publisher.put(cdr).await,
+        }
+    }
+
+    /// Until reliable subscribers have acknowledged all (DDS; Zenoh's reliable links need no
+    /// repair once sent).
+    async fn acknowledged(&self) {
+        if let Writer::Dds(writer) = self {
+            let _ = writer.async_wait_for_acknowledgments().await;
+        }
+    }
 }

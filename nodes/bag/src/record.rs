@@ -1,4 +1,4 @@
-//! `a2v bag record`: discovers topics over DDS, subscribes to each with a QoS that matches its
+//! `a2v bag record`: discovers topics over DDS or Zenoh, subscribes to each with a QoS that matches its
 //! publishers (or taps the writers of its own process, see `a2v_graph::in_process`), and writes
 //! every sample to a bag from a dedicated writer thread (so disk latency never stalls DDS
 //! reception).
@@ -10,19 +10,21 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use a2v_graph::in_process::{self, WriterInfo};
-use a2v_graph::Shutdown;
-use anyhow::{Context as _, Result};
-use futures::StreamExt;
+use a2v_graph::{Context, Shutdown};
+use anyhow::Result;
 use ros2_client::{
     qos::{Durability, History, Reliability, WhenFull},
-    Context, QosProfile,
+    QosProfile,
 };
-use rustdds::{policy, QosPolicies, TopicKind};
+use rustdds::{policy, QosPolicies};
 
 use crate::metadata::BagMetadata;
 use crate::qos::QosYaml;
-use crate::raw::{now_nanos, timestamp_nanos, RawAdapter, RawCdr};
+use crate::raw::now_nanos;
 use crate::writer::{BagOptions, BagWriter};
+
+mod hearing;
+use hearing::Hearing;
 
 #[derive(Clone, Debug)]
 pub struct RecordOptions {
@@ -173,13 +175,12 @@ impl<S: Sink> Recording<S> {
     }
 
     /// Records until `shutdown` or `max_messages`: what this process's writers publish from
-    /// their taps, and the other processes' topics over DDS as discovery finds them.
+    /// their taps, and the other processes' topics over DDS or Zenoh as discovery finds them.
     pub async fn run(mut self, shutdown: Shutdown, log: impl Fn(String)) -> Result<S::Finished> {
-        let participant = self.context.domain_participant();
-        let subscriber = participant.create_subscriber(&QosPolicies::builder().build())?;
+        let hearing = Hearing::new(&self.context)?;
         let filter = self.filter.clone();
-        let (mut recorded, mut over_dds) = (BTreeSet::new(), BTreeSet::new());
-        let (mut dds_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
+        let (mut recorded, mut heard) = (BTreeSet::new(), BTreeSet::new());
+        let (mut remote_tasks, mut tap_tasks) = (Vec::new(), Vec::new());
         // The taps' forwarders end with the recording, whichever way it ends.
         let taps_end = Shutdown::new();
         let mut poll = tokio::time::interval(Duration::from_millis(50));
@@ -189,30 +190,20 @@ impl<S: Sink> Recording<S> {
                 _ = self.full.requested() => break,
                 tapped = self.local.next() => tapped,
                 _ = poll.tick() => {
-                    let discovered = participant.discovered_writers().into_iter().map(|w| {
-                        let data = w.publication_topic_data;
-                        WriterInfo {
-                            guid: w.writer_proxy.remote_writer_guid,
-                            offered: data.qos(),
-                            topic: data.topic_name,
-                            dds_type_name: data.type_name,
-                        }
-                    });
-                    // This process's writers are tapped; only the others are heard over DDS.
-                    for writer in discovered.filter(|w| !in_process::is_local(w.guid)) {
+                    // This process's writers are tapped; only the others are heard.
+                    for writer in hearing.remote_writers() {
                         let Some(topic) = filter.wants(&writer).map(str::to_owned) else {
                             continue;
                         };
-                        if over_dds.contains(&topic) {
+                        if heard.contains(&topic) {
                             continue;
                         }
                         // A sink that has stopped is seen as the recording's end next round.
                         if !self.add_topic(&writer, &mut recorded, &log) {
                             break;
                         }
-                        let reader = subscribe(&participant, &subscriber, &writer, &topic)?;
-                        dds_tasks.push(tokio::spawn(forward_dds(reader, topic.clone(), self.tx.clone())));
-                        over_dds.insert(topic);
+                        remote_tasks.push(hearing.hear(&writer, &topic, self.tx.clone())?);
+                        heard.insert(topic);
                     }
                     continue;
                 }
@@ -228,7 +219,7 @@ impl<S: Sink> Recording<S> {
                 taps_end.clone(),
             )));
         }
-        for task in &dds_tasks {
+        for task in &remote_tasks {
             task.abort();
         }
         taps_end.trigger();
@@ -238,7 +229,7 @@ impl<S: Sink> Recording<S> {
             }
         }
         drop(self.tx);
-        for task in dds_tasks {
+        for task in remote_tasks {
             let _ = task.await;
         }
         self.writer
@@ -317,60 +308,6 @@ impl TopicFilter {
         match &self.named {
             Some(named) if !named.contains(topic) => None,
             _ => Some(topic),
-        }
-    }
-}
-
-/// A DDS reader of a writer's topic, with the QoS it offers (reliable and latched included).
-fn subscribe(
-    participant: &rustdds::DomainParticipant,
-    subscriber: &rustdds::Subscriber,
-    writer: &WriterInfo,
-    topic: &str,
-) -> Result<rustdds::no_key::SimpleDataReader<RawCdr, RawAdapter>> {
-    let offered = offered_profile(&writer.offered);
-    let dds_topic = participant.create_topic(
-        writer.topic.clone(),
-        writer.dds_type_name.clone(),
-        &QosPolicies::from(&offered),
-        TopicKind::NoKey,
-    )?;
-    let mut reader_qos = offered;
-    reader_qos.history = History::KeepLast { depth: 1000 };
-    subscriber
-        .create_simple_datareader_no_key::<RawCdr, RawAdapter>(
-            &dds_topic,
-            Some(QosPolicies::from(&reader_qos)),
-        )
-        .with_context(|| format!("cannot subscribe to {topic}"))
-}
-
-/// Sends what a DDS reader hears from other processes to the sink.
-async fn forward_dds(
-    reader: rustdds::no_key::SimpleDataReader<RawCdr, RawAdapter>,
-    topic: String,
-    tx: SyncSender<ToWriter>,
-) {
-    let mut stream = std::pin::pin!(reader.as_async_stream());
-    while let Some(sample) = stream.next().await {
-        let Ok(change) = sample else { continue };
-        // What this process's writers send is taken from their taps.
-        if in_process::is_local(change.writer_guid()) {
-            continue;
-        }
-        let log_time = now_nanos();
-        let publish_time = change
-            .source_timestamp()
-            .map(timestamp_nanos)
-            .unwrap_or(log_time);
-        let message = ToWriter::Message {
-            topic: topic.clone(),
-            log_time,
-            publish_time,
-            data: Arc::new(change.into_value().0),
-        };
-        if tx.send(message).is_err() {
-            break;
         }
     }
 }

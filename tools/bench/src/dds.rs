@@ -236,7 +236,7 @@ async fn receive_ours(
             &qos::reliable(),
         )?;
         subs.push(
-            node.ros()
+            node.ros()?
                 .create_subscription::<Image>(&topic, Some(qos::reliable()))
                 .map_err(|e| anyhow::anyhow!("cannot subscribe: {e:?}"))?,
         );

@@ -51,12 +51,12 @@ fn router() -> Result<Router> {
     Ok(Router(child))
 }
 
-async fn session() -> Result<Session> {
+fn session() -> Result<Session> {
     let connect = format!("connect/endpoints=[\"{ENDPOINT}\"]");
     let config = a2v_zenoh::config::session_from_vars(|name| {
         (name == "ZENOH_CONFIG_OVERRIDE").then(|| connect.clone())
     })?;
-    Session::with_config(0, config).await
+    Session::with_config(0, config)
 }
 
 fn topic(k: usize) -> TopicInfo {
@@ -82,11 +82,11 @@ fn stamp_ns(cdr: &[u8]) -> i64 {
 }
 
 async fn publish_ours(spec: StreamSpec) -> Result<()> {
-    let session = session().await?;
-    let node = session.node("", "/", "bench_pub").await?;
+    let session = session()?;
+    let node = session.node("", "/", "bench_pub")?;
     let mut publishers = Vec::new();
     for k in 0..spec.streams {
-        publishers.push(node.publisher(topic(k)).await?);
+        publishers.push(node.publisher(topic(k))?);
     }
     let subscribed = |g: &a2v_zenoh::Graph| {
         (0..spec.streams).all(|k| g.count(EntityKind::Subscription, &topic(k).name, None) > 0)
@@ -114,15 +114,15 @@ async fn publish_ours(spec: StreamSpec) -> Result<()> {
 }
 
 async fn receive_ours(spec: StreamSpec, limit: Duration) -> Result<(usize, f64, Vec<u64>)> {
-    let session = session().await?;
-    let node = session.node("", "/", "bench_sub").await?;
+    let session = session()?;
+    let node = session.node("", "/", "bench_sub")?;
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let mut tasks = Vec::new();
     for k in 0..spec.streams {
-        let subscriber = node.subscriber(topic(k)).await?;
+        let subscriber = node.subscriber(topic(k))?;
         let tx = tx.clone();
         tasks.push(tokio::spawn(async move {
-            while let Ok(sample) = subscriber.recv().await {
+            while let Some(Ok(sample)) = subscriber.recv().await {
                 let _ = tx.send((now_ns() - stamp_ns(&sample.cdr)).max(0) as u64);
             }
         }));

@@ -200,6 +200,7 @@ async fn subscriptions_here_get_each_message_once_and_dds_still_serves_the_other
         .unwrap();
     let plain = outside
         .ros()
+        .unwrap()
         .create_subscription::<std_msgs::String>(&dds_topic, Some(qos::reliable()))
         .unwrap();
     assert!(
@@ -254,12 +255,14 @@ async fn only_dds_readers_the_writer_matches_count_as_subscribers() {
         .unwrap();
     let latched = latched_node
         .ros()
+        .unwrap()
         .create_subscription::<std_msgs::String>(&latched_topic, Some(qos::latched()))
         .unwrap();
+    let World::Dds(participant) = &publisher.writer.world else {
+        unreachable!("a DDS node's writer")
+    };
     let discovered = |guid: GUID| {
-        publisher
-            .writer
-            .participant
+        participant
             .discovered_readers()
             .iter()
             .any(|r| r.reader_proxy.remote_reader_guid == guid)
@@ -282,6 +285,7 @@ async fn only_dds_readers_the_writer_matches_count_as_subscribers() {
         .unwrap();
     let _plain = plain_node
         .ros()
+        .unwrap()
         .create_subscription::<std_msgs::String>(&plain_topic, Some(qos::reliable()))
         .unwrap();
     assert!(
