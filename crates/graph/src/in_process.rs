@@ -179,7 +179,7 @@ impl Writer {
         state
     }
 
-    /// This process's subscriptions and taps, and the DDS readers of other processes.
+    /// This process's subscriptions and taps, and the readers of other processes.
     fn readers(&self, dds_type: &str) -> usize {
         self.state().inboxes.len() + self.remote_readers(dds_type)
     }

@@ -5,8 +5,8 @@
 //! configures every node before it activates any, so that every reader of the graph exists
 //! before the first message is sent. In one process that is all it takes: a subscription there
 //! is attached to its writers as it is made. Between processes a reader must also be matched
-//! over DDS, so the launcher counts, from every node's endpoints, the readers each publisher
-//! will have, and a node once activated first waits for them to match.
+//! over DDS or Zenoh, so the launcher counts, from every node's endpoints, the readers each
+//! publisher will have, and a node once activated first waits for them to match.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead as _, Write as _};

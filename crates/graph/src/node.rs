@@ -218,7 +218,7 @@ impl Node {
         Ok(subscription)
     }
 
-    /// Waits until `publisher` has `count` subscribers (this process's, and DDS readers of
+    /// Waits until `publisher` has `count` subscribers (this process's, and the readers of
     /// others), or `limit` passes (`Duration::MAX`: never) or shutdown is requested (false): a
     /// volatile reader only gets what is sent after it matched.
     pub async fn wait_for_subscribers<M: Message>(

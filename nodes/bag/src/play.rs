@@ -1,5 +1,5 @@
 //! `a2v bag play`: republishes a bag with its original timing (scaled by `rate`) and the QoS
-//! each topic was recorded with.
+//! each topic was recorded with, over DDS or Zenoh.
 
 use std::collections::HashMap;
 use std::path::PathBuf;

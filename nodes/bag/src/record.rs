@@ -1,6 +1,6 @@
-//! `a2v bag record`: discovers topics over DDS or Zenoh, subscribes to each with a QoS that matches its
-//! publishers (or taps the writers of its own process, see `a2v_graph::in_process`), and writes
-//! every sample to a bag from a dedicated writer thread (so disk latency never stalls DDS
+//! `a2v bag record`: discovers topics over DDS or Zenoh, subscribes to each with a QoS that
+//! matches its publishers (or taps the writers of its own process, see `a2v_graph::in_process`),
+//! and writes every sample to a bag from a dedicated writer thread (so disk latency never stalls
 //! reception).
 
 use std::collections::BTreeSet;
