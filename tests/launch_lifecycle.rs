@@ -108,7 +108,7 @@ fn sigint_closes_the_bag_cleanly() {
         "the recorder did not exit cleanly on SIGINT: {}",
         common::failure(&out)
     );
-    let scan = a2v_bag::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
+    let scan = a2v_bag::reader::contents(&out_bag.join("bag_0.mcap")).unwrap();
     assert!(
         scan.has_summary && scan.truncated.is_none(),
         "SIGINT must leave a finished file (summary and footer)"
@@ -177,10 +177,10 @@ fn sigint_to_the_launcher_reaches_every_node_process() {
         .success());
     let out = wait_output(launcher, Duration::from_secs(10));
     assert!(out.status.success(), "launcher: {}", common::failure(&out));
-    let scan = a2v_bag::reader::scan_file(&out_bag.join("bag_0.mcap")).unwrap();
+    let scan = a2v_bag::reader::contents(&out_bag.join("bag_0.mcap")).unwrap();
     assert!(
         scan.has_summary,
         "the recorder process finished its bag on the forwarded SIGINT"
     );
-    assert_eq!(scan.messages.len(), 60);
+    assert_eq!(scan.message_count, 60);
 }

@@ -2,7 +2,9 @@
 //! `a2v zenohd` router on a loopback port of the test's own: the demo graph as processes
 //! records every frame; the player reaches an independent eclipse-zenoh subscriber
 //! (tests/interop/zenoh_peer.py) message for message; the recorder records an eclipse-zenoh
-//! publisher's samples.
+//! publisher's samples; `ros2 param` over rmw_zenoh (an eclipse-zenoh client keyed by the
+//! service type's hash) lists, describes and gets a node's parameters and is told why a set
+//! is refused.
 
 mod common;
 
@@ -12,6 +14,7 @@ use std::time::Duration;
 
 use common::bags::*;
 use common::zenoh::{endpoint, over_zenoh, Router};
+use serde_json::json;
 use common::*;
 
 #[test]
@@ -139,4 +142,79 @@ fn the_recorder_records_an_eclipse_zenoh_publisher() {
     let got = values_on(&read_with_peers(&bag), "/joint_states");
     assert_eq!(got.len(), 20, "joint states recorded");
     assert!(got.iter().all(|v| *v == value), "recorded {:?}", got[0]);
+}
+
+/// Calls the parameter service `service` of /recorder from eclipse-zenoh, as rmw_zenoh's client
+/// does (`ros2 param` over rmw_zenoh_cpp), with the request as the .srv names its fields.
+fn call_recorder(port: u16, service: &str, request: serde_json::Value) -> serde_json::Value {
+    let type_name = service
+        .split('_')
+        .map(|w| w[..1].to_uppercase() + &w[1..])
+        .collect::<String>();
+    let call = python_command("zenoh_peer.py", 97)
+        .args(["call", &endpoint(port), "97"])
+        .arg(format!("/recorder/{service}"))
+        .arg(format!("rcl_interfaces/srv/{type_name}"))
+        .arg(request.to_string())
+        .output()
+        .unwrap();
+    assert!(call.status.success(), "{service}: {}", failure(&call));
+    let answer: serde_json::Value = serde_json::from_slice(&call.stdout).unwrap();
+    let token = answer["token"].as_str().unwrap();
+    assert!(
+        token.contains(&format!("/rcl_interfaces::srv::dds_::{type_name}_/RIHS01_")),
+        "{service}'s server token names its type and hash: {token}"
+    );
+    answer["response"].clone()
+}
+
+#[test]
+fn ros2_param_over_zenoh_lists_describes_and_gets_and_is_told_why_a_set_is_refused() {
+    let port = 7467;
+    let _router = Router::start(port);
+    let out = scratch_dir("zenoh-params");
+    let mut recorder = a2v(97)
+        .envs(over_zenoh(&endpoint(port)))
+        .args(["run", "recorder", "--ros-args", "-p"])
+        .arg(format!("output:={}", out.join("bag").display()))
+        .args(["-p", "compression_level:=5"])
+        .spawn()
+        .unwrap();
+
+    let listed = call_recorder(port, "list_parameters", json!({"prefixes": [], "depth": 0}));
+    let names = &listed["result"]["names"];
+    for name in ["output", "compression", "compression_level"] {
+        assert!(names.as_array().unwrap().contains(&json!(name)), "{name} in {names}");
+    }
+    let described = call_recorder(
+        port,
+        "describe_parameters",
+        json!({"names": ["compression_level", "compression"]}),
+    );
+    let (level, compression) = (&described["descriptors"][0], &described["descriptors"][1]);
+    assert_eq!(level["type"], 2, "an integer");
+    assert!(level["description"].as_str().unwrap().starts_with("zstd's level"));
+    assert_eq!(level["integer_range"][0]["from_value"], -7);
+    assert_eq!(level["integer_range"][0]["to_value"], 22);
+    assert_eq!(level["read_only"], true);
+    assert_eq!(compression["additional_constraints"], "one of: none, zstd or lz4");
+    let got = call_recorder(port, "get_parameters", json!({"names": ["compression_level"]}));
+    assert_eq!(got["values"][0]["integer_value"], 5, "the value it started with");
+    let value = json!({
+        "type": 2, "bool_value": false, "integer_value": 9, "double_value": 0.0,
+        "string_value": "", "byte_array_value": [], "bool_array_value": [],
+        "integer_array_value": [], "double_array_value": [], "string_array_value": [],
+    });
+    let set = call_recorder(
+        port,
+        "set_parameters",
+        json!({"parameters": [{"name": "compression_level", "value": value}]}),
+    );
+    assert_eq!(set["results"][0]["successful"], false);
+    assert!(
+        set["results"][0]["reason"].as_str().unwrap().contains("read only"),
+        "{set}"
+    );
+    recorder.kill().unwrap();
+    recorder.wait().unwrap();
 }

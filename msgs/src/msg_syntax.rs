@@ -57,8 +57,40 @@ const MSG_FILES: &[(&str, &str)] = &[
         include_str!("../ros2msg/geometry_msgs/msg/Vector3.msg"),
     ),
     (
+        "rcl_interfaces/msg/FloatingPointRange",
+        include_str!("../ros2msg/rcl_interfaces/msg/FloatingPointRange.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/IntegerRange",
+        include_str!("../ros2msg/rcl_interfaces/msg/IntegerRange.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ListParametersResult",
+        include_str!("../ros2msg/rcl_interfaces/msg/ListParametersResult.msg"),
+    ),
+    (
         "rcl_interfaces/msg/Log",
         include_str!("../ros2msg/rcl_interfaces/msg/Log.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/Parameter",
+        include_str!("../ros2msg/rcl_interfaces/msg/Parameter.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ParameterDescriptor",
+        include_str!("../ros2msg/rcl_interfaces/msg/ParameterDescriptor.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ParameterType",
+        include_str!("../ros2msg/rcl_interfaces/msg/ParameterType.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/ParameterValue",
+        include_str!("../ros2msg/rcl_interfaces/msg/ParameterValue.msg"),
+    ),
+    (
+        "rcl_interfaces/msg/SetParametersResult",
+        include_str!("../ros2msg/rcl_interfaces/msg/SetParametersResult.msg"),
     ),
     (
         "rosgraph_msgs/msg/Clock",
@@ -83,6 +115,10 @@ const MSG_FILES: &[(&str, &str)] = &[
     (
         "sensor_msgs/msg/RegionOfInterest",
         include_str!("../ros2msg/sensor_msgs/msg/RegionOfInterest.msg"),
+    ),
+    (
+        "service_msgs/msg/ServiceEventInfo",
+        include_str!("../ros2msg/service_msgs/msg/ServiceEventInfo.msg"),
     ),
     (
         "shape_msgs/msg/Mesh",
@@ -126,24 +162,75 @@ const MSG_FILES: &[(&str, &str)] = &[
     ),
 ];
 
-/// The `.msg` text of one type (`pkg/msg/Type` or `pkg/Type`).
+/// `.srv` text of every service type this crate knows (the parameter services every node
+/// serves), keyed by `pkg/srv/Type`.
+const SRV_FILES: &[(&str, &str)] = &[
+    (
+        "rcl_interfaces/srv/DescribeParameters",
+        include_str!("../ros2msg/rcl_interfaces/srv/DescribeParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/GetParameterTypes",
+        include_str!("../ros2msg/rcl_interfaces/srv/GetParameterTypes.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/GetParameters",
+        include_str!("../ros2msg/rcl_interfaces/srv/GetParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/ListParameters",
+        include_str!("../ros2msg/rcl_interfaces/srv/ListParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/SetParameters",
+        include_str!("../ros2msg/rcl_interfaces/srv/SetParameters.srv"),
+    ),
+    (
+        "rcl_interfaces/srv/SetParametersAtomically",
+        include_str!("../ros2msg/rcl_interfaces/srv/SetParametersAtomically.srv"),
+    ),
+];
+
+/// The `.msg` text of one type (`pkg/msg/Type` or `pkg/Type`), or of a service's request or
+/// response (`pkg/srv/Type_Request`, `pkg/srv/Type_Response`: its `.srv` text before or after
+/// the `---` line).
 pub fn msg_text(type_name: &str) -> Option<&'static str> {
     let canonical = canonical_name(type_name)?;
+    if let Some(service) = canonical.strip_suffix("_Request") {
+        return srv_text(service)?.split_once("\n---").map(|(request, _)| request);
+    }
+    if let Some(service) = canonical.strip_suffix("_Response") {
+        return srv_text(service)?.split_once("\n---").map(|(_, response)| response);
+    }
     MSG_FILES
         .iter()
         .find(|(name, _)| *name == canonical)
         .map(|(_, text)| *text)
 }
 
-/// Every type name this crate has a definition for.
+/// The `.srv` text of one service type, `pkg/srv/Type`.
+pub fn srv_text(service_name: &str) -> Option<&'static str> {
+    SRV_FILES
+        .iter()
+        .find(|(name, _)| *name == service_name)
+        .map(|(_, text)| *text)
+}
+
+/// Every message type name this crate has a definition for.
 pub fn known_types() -> impl Iterator<Item = &'static str> {
     MSG_FILES.iter().map(|(name, _)| *name)
 }
 
-/// `pkg/msg/Type` for `pkg/msg/Type` or `pkg/Type`.
+/// Every service type name this crate has a definition for.
+pub fn known_services() -> impl Iterator<Item = &'static str> {
+    SRV_FILES.iter().map(|(name, _)| *name)
+}
+
+/// `pkg/msg/Type` for `pkg/msg/Type` or `pkg/Type`; `pkg/srv/Type` stays as it is.
 pub fn canonical_name(type_name: &str) -> Option<String> {
     match type_name.split('/').collect::<Vec<_>>()[..] {
         [pkg, "msg", name] | [pkg, name] => Some(format!("{pkg}/msg/{name}")),
+        [pkg, "srv", name] => Some(format!("{pkg}/srv/{name}")),
         _ => None,
     }
 }

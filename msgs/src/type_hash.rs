@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 
 use sha2::{Digest, Sha256};
 
-use crate::msg_syntax::{canonical_name, msg_text};
+use crate::msg_syntax::{canonical_name, msg_text, srv_text};
 
 /// `RIHS01_` and 64 hex digits; None if the type, or one it refers to, is unknown or does not
 /// parse.
@@ -40,30 +40,23 @@ fn describe(type_name: &str, described: &mut BTreeMap<String, String>) -> Option
     }
     // (Held while its fields are described, against a type that refers back to itself.)
     described.insert(type_name.to_owned(), String::new());
-    let package = type_name.split('/').next()?;
-    let mut fields = Vec::new();
-    for line in msg_text(type_name)?.lines() {
-        let Some(field) = parse_field(line, package)? else {
-            continue;
-        };
+    let mut fields = fields_of(type_name)?;
+    for field in &fields {
         if !field.nested.is_empty() {
             describe(&field.nested, described)?;
         }
-        fields.push(field.json());
     }
     // rosidl gives a message without fields one placeholder member.
     if fields.is_empty() {
-        fields.push(
-            Field {
-                name: "structure_needs_at_least_one_member".into(),
-                type_id: UINT8,
-                capacity: 0,
-                string_capacity: 0,
-                nested: String::new(),
-            }
-            .json(),
-        );
+        fields.push(Field {
+            name: "structure_needs_at_least_one_member".into(),
+            type_id: UINT8,
+            capacity: 0,
+            string_capacity: 0,
+            nested: String::new(),
+        });
     }
+    let fields: Vec<String> = fields.iter().map(Field::json).collect();
     described.insert(
         type_name.to_owned(),
         format!(
@@ -72,6 +65,45 @@ fn describe(type_name: &str, described: &mut BTreeMap<String, String>) -> Option
         ),
     );
     Some(())
+}
+
+/// The fields of a message, of a service request or response (from the .msg or .srv text),
+/// or of the two types rosidl derives for every service (rosidl_parser's `Service`): the
+/// service itself, whose fields are its three messages, and its `_Event`, which
+/// `ros2 service echo` shows.
+fn fields_of(type_name: &str) -> Option<Vec<Field>> {
+    let nested = |name: &str, type_id, capacity, nested: String| Field {
+        name: name.into(),
+        type_id,
+        capacity,
+        string_capacity: 0,
+        nested,
+    };
+    if srv_text(type_name).is_some() {
+        return Some(vec![
+            nested("request_message", NESTED, 0, format!("{type_name}_Request")),
+            nested("response_message", NESTED, 0, format!("{type_name}_Response")),
+            nested("event_message", NESTED, 0, format!("{type_name}_Event")),
+        ]);
+    }
+    if let Some(service) = type_name
+        .strip_suffix("_Event")
+        .filter(|service| srv_text(service).is_some())
+    {
+        let info = "service_msgs/msg/ServiceEventInfo".to_owned();
+        let one = BOUNDED_SEQUENCE + NESTED;
+        return Some(vec![
+            nested("info", NESTED, 0, info),
+            nested("request", one, 1, format!("{service}_Request")),
+            nested("response", one, 1, format!("{service}_Response")),
+        ]);
+    }
+    let package = type_name.split('/').next()?;
+    let mut fields = Vec::new();
+    for line in msg_text(type_name)?.lines() {
+        fields.extend(parse_field(line, package)?);
+    }
+    Some(fields)
 }
 
 const NESTED: u32 = 1;
@@ -84,8 +116,7 @@ const BOUNDED_SEQUENCE: u32 = 96;
 const SEQUENCE: u32 = 144;
 
 /// type_description_interfaces/FieldType's ids of the .msg primitives. A .msg `char` is IDL
-/// `uint8` (rosidl_adapter), so it hashes as one; `byte` is `octet`, FIELD_TYPE_BYTE. (No type
-/// of ours has a `char` or `byte` field, so the test against rosbags does not reach these two.)
+/// `uint8` (rosidl_adapter), so it hashes as one; `byte` is `octet`, FIELD_TYPE_BYTE.
 fn primitive_id(name: &str) -> Option<u32> {
     Some(match name {
         "int8" => 2,
@@ -217,6 +248,21 @@ mod tests {
             type_hash("std_msgs/msg/String")
         );
         assert_eq!(type_hash("std_msgs/msg/Nothing"), None);
+    }
+
+    /// A service's hash covers its request, response and derived event. The value is the one a
+    /// ROS 2 Jazzy node (rmw_zenoh_cpp 0.2.13) put into its `get_parameters` service's
+    /// liveliness token.
+    #[test]
+    fn get_parameters_hashes_as_in_jazzy() {
+        assert_eq!(
+            type_hash("rcl_interfaces/srv/GetParameters").unwrap(),
+            "RIHS01_bf9803d5c74cf989a5de3e0c2e99444599a627c7ff75f97b8c05b01003675cbc"
+        );
+        for service in crate::msg_syntax::known_services() {
+            assert!(type_hash(service).is_some(), "{service}");
+        }
+        assert_eq!(type_hash("rcl_interfaces/srv/Nothing"), None);
     }
 
     #[test]

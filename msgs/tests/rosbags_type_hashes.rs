@@ -1,6 +1,6 @@
-//! Every message type's RIHS01 hash is the one rosbags computes: for the standard types from
-//! its own ROS 2 Jazzy definitions (so our .msg copies are Jazzy's too), for action2video_msgs
-//! from our .msg files.
+//! Every message and service type's RIHS01 hash is the one rosbags computes: for the standard
+//! types from its own ROS 2 Jazzy definitions (so our .msg copies are Jazzy's too), for
+//! action2video_msgs from our .msg files, for services from our .srv files (rosbags has none).
 
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -19,7 +19,9 @@ fn every_type_hashes_as_rosbags_does() {
         .stdout(Stdio::piped())
         .spawn()
         .expect("start the rosbags hasher");
-    let types: Vec<&str> = a2v_msgs::msg_syntax::known_types().collect();
+    let types: Vec<&str> = a2v_msgs::msg_syntax::known_types()
+        .chain(a2v_msgs::msg_syntax::known_services())
+        .collect();
     {
         let mut stdin = child.stdin.take().unwrap();
         types.iter().for_each(|t| writeln!(stdin, "{t}").unwrap());

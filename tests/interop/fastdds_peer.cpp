@@ -1,7 +1,8 @@
 // A native eProsima Fast DDS peer for the interop tests and benchmarks, on ROS_DOMAIN_ID, with
 // the participant settings rmw_fastrtps (Jazzy) uses for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 // (shared memory and UDPv4 transports, no multicast, 127.0.0.1 as initial peer), its UDP
-// transport held to the loopback interface as everything on this machine must be.
+// transport held to the loopback interface as everything on this machine must be;
+// FASTDDS_BUILTIN_TRANSPORTS=UDPv4 leaves shared memory out.
 //
 // It carries each message as the CDR payload on the wire (encapsulation header included), so one
 // program speaks every ROS 2 type: the type name is given, the bytes are the peer's.
@@ -127,8 +128,12 @@ DomainParticipant* localhost_participant() {
   builtin.metatrafficMulticastLocatorList.clear();
   builtin.metatrafficUnicastLocatorList.push_back(Locator_t());
   qos.transport().use_builtin_transports = false;
-  qos.transport().user_transports.push_back(
-      std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
+  // FASTDDS_BUILTIN_TRANSPORTS=UDPv4, as Fast DDS 2.13 and later read it: no shared memory, so
+  // that two Fast DDS peers meet over UDP as ours and Fast DDS do (the benchmark's baseline).
+  const char* transports = std::getenv("FASTDDS_BUILTIN_TRANSPORTS");
+  if (!transports || std::string(transports) != "UDPv4")
+    qos.transport().user_transports.push_back(
+        std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->maxInitialPeersRange = 32;
   udp->interfaceWhiteList.emplace_back("127.0.0.1");

@@ -20,7 +20,42 @@ def typestore():
     store = get_typestore(Stores.ROS2_JAZZY)
     for msg in sorted((ROOT / 'msgs' / 'action2video_msgs' / 'msg').glob('*.msg')):
         store.register(get_types_from_msg(msg.read_text(), f'action2video_msgs/msg/{msg.stem}'))
+    # rosbags keeps ServiceEventInfo's char[16] as char; rosidl reads a .msg char as uint8,
+    # and hashes it so (rmw_zenoh_cpp's service keys show it).
+    info = 'service_msgs/msg/ServiceEventInfo'
+    store.types.pop(info), store.fielddefs.pop(info), store.cache.clear()
+    store.register(get_types_from_msg(_as_rosidl_reads(ROOT / f'msgs/ros2msg/{info}.msg'), info))
     return store
+
+
+def _as_rosidl_reads(path):
+    return path.read_text().replace('char[', 'uint8[').replace('\nchar ', '\nuint8 ')
+
+
+def register_service(store, srv):
+    """Registers the service type `srv` (pkg/srv/Name, from msgs/ros2msg) as rosidl describes
+    one, so that its RIHS01 hash is the one rmw_zenoh keys it by: the request and response,
+    the event (service_msgs' info with at most one of each) and the service (the three)."""
+    name = srv.split('/')[-1]
+
+    def rosidl_name(v):
+        # rosbags reads a name in a .srv as pkg/srv/msg/Name; rosidl's are pkg/srv/<the
+        # service's own types> and pkg/msg/<the rest>.
+        if isinstance(v, str) and '/srv/msg/' in v:
+            package, _, _, type_name = v.split('/')
+            kind = 'srv' if type_name.split('_')[0] == name else 'msg'
+            return f'{package}/{kind}/{type_name}'
+        return type(v)(rosidl_name(x) for x in v) if isinstance(v, (tuple, list)) else v
+
+    def register(definition, type_name):
+        store.register(dict(rosidl_name(list(get_types_from_msg(definition, type_name).items()))))
+
+    request, response = _as_rosidl_reads(ROOT / f'msgs/ros2msg/{srv}.srv').split('\n---')
+    register(request, f'{srv}_Request')
+    register(response, f'{srv}_Response')
+    info = 'service_msgs/msg/ServiceEventInfo'
+    register(f'{info} info\n{srv}_Request[<=1] request\n{srv}_Response[<=1] response\n', f'{srv}_Event')
+    register(f'{srv}_Request request_message\n{srv}_Response response_message\n{srv}_Event event_message\n', srv)
 
 
 def build(store, typename, value):

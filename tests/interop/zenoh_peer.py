@@ -11,6 +11,11 @@ graph as liveliness tokens under `@ros2_lv/<domain>/`.
       samples, prints {"gid", "sent"}; latched, it puts first and then waits for the late
       subscription, which asks its cache
 
+  zenoh_peer.py call ENDPOINT DOMAIN SERVICE SRVTYPE REQUEST_JSON
+      waits for the service's server token, calls it once as rmw_zenoh's client does (a query
+      on `<domain>/<service>/<pkg>::srv::dds_::<Name>_/<hash>`, the hash computed here from the
+      .srv text), prints {"token", "response"}
+
 ENDPOINT is the router's (tcp/127.0.0.1:7447)."""
 import hashlib
 import json
@@ -21,13 +26,15 @@ import time
 import zenoh
 import zenoh.ext
 
-from ros_types import build, plain, typestore
+from ros_types import build, plain, register_service, typestore
 
-mode, endpoint, domain, topic, typename, count = sys.argv[1:7]
-domain, count, latched = int(domain), int(count), '--latched' in sys.argv
+mode, endpoint, domain, topic, typename = sys.argv[1:6]
+domain, latched = int(domain), '--latched' in sys.argv
 store = typestore()
-package, _, name = typename.split('/')
-dds_type = f'{package}::msg::dds_::{name}_'
+package, kind, name = typename.split('/')
+dds_type = f'{package}::{kind}::dds_::{name}_'
+if kind == 'srv':
+    register_service(store, typename)
 type_hash = store.hash_rihs01(typename)
 data_key = f'{domain}/{topic.strip("/")}/{dds_type}'
 qos = ':1:,1:,:,:,,' if latched else '::,10:,:,:,,'
@@ -58,6 +65,7 @@ def wait_for(kind):
 
 
 if mode == 'listen':
+    count = int(sys.argv[6])
     node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_listener')
     subscription = session.liveliness().declare_token(
         f'@ros2_lv/{domain}/{zid}/0/1/MS/%/%/zenoh_listener/{mangled}/{dds_type}/{type_hash}/{qos}')
@@ -73,6 +81,7 @@ if mode == 'listen':
         value = plain(store.deserialize_cdr(bytes(sample.payload.to_bytes()), typename))
         print(json.dumps({'key': str(sample.key_expr), 'value': value, 'sequence': sequence, 'time': stamp, 'gid': gid.hex()}), flush=True)
 elif mode == 'talk':
+    count = int(sys.argv[6])
     value = json.loads(sys.argv[7])
     node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_talker')
     token_key = f'@ros2_lv/{domain}/{zid}/0/1/MP/%/%/zenoh_talker/{mangled}/{dds_type}/{type_hash}/{qos}'
@@ -92,4 +101,20 @@ elif mode == 'talk':
     if latched:
         wait_for('MS')  # the late subscriber, which then asks the cache
     time.sleep(2)
+elif mode == 'call':
+    request = json.loads(sys.argv[6])
+    node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_caller')
+    server = next(t for t in wait_for('SS') if t.split('/')[5] == 'SS' and t.split('/')[9] == mangled)
+    gid = hashlib.sha256(f'zenoh_caller{zid}'.encode()).digest()[:16]
+    payload = bytes(store.serialize_cdr(build(store, f'{typename}_Request', request), f'{typename}_Request'))
+    replies = list(session.get(f'{data_key}/{type_hash}', payload=payload, timeout=10,
+                               attachment=struct.pack('<qqB16s', 1, time.time_ns(), 16, gid)))
+    if len(replies) != 1 or not replies[0].ok:
+        sys.exit(f'{len(replies)} replies to a call of {data_key}/{type_hash}; the server token is {server}')
+    reply = replies[0].ok
+    sequence, _, _, echoed = struct.unpack('<qqB16s', bytes(reply.attachment.to_bytes()))
+    if (sequence, echoed) != (1, gid):
+        sys.exit(f'the reply is for call {sequence} of {echoed.hex()}, not call 1 of {gid.hex()}')
+    response = plain(store.deserialize_cdr(bytes(reply.payload.to_bytes()), f'{typename}_Response'))
+    print(json.dumps({'token': server, 'response': response}), flush=True)
 session.close()

@@ -14,6 +14,7 @@ use rustdds::TopicDescription as _;
 use crate::args::{absolute_namespace, resolve_name, LogLevel, NodeArgs};
 use crate::context::Context;
 use crate::in_process::{Inlet, Outlet, Publisher, Subscription};
+use crate::param_services::{self, Host};
 use crate::params::{from_params_file, ParamSpec, Params};
 use crate::shutdown::Shutdown;
 use crate::wiring::{Endpoint, Wiring};
@@ -38,19 +39,16 @@ pub fn resolve_params(
 
 /// A node as its middleware has it.
 enum Middleware {
-    /// With its participant and its parameter services' task (boxed: ros2-client's node is
-    /// large).
-    Dds(
-        Box<ros2_client::Node>,
-        rustdds::DomainParticipant,
-        tokio::task::JoinHandle<()>,
-    ),
+    /// With its participant (boxed: ros2-client's node is large).
+    Dds(Box<ros2_client::Node>, rustdds::DomainParticipant),
     /// With its /rosout publisher.
     Zenoh(a2v_zenoh::Node, Arc<Publisher<Log>>),
 }
 
 pub struct Node {
     middleware: Middleware,
+    /// The task that answers `ros2 param`.
+    param_services: tokio::task::JoinHandle<()>,
     context: Context,
     fqn: String,
     base_name: String,
@@ -79,16 +77,21 @@ impl Node {
             crate::logging::set_level(level);
         }
 
-        let middleware = match context {
+        let serve = |host| param_services::serve(host, &fqn, specs.to_vec(), params.clone());
+        let (middleware, param_services) = match context {
             Context::Dds(dds) => {
-                let (node, services) = dds_node(dds, &namespace, &base_name, &fqn, specs, &params)?;
-                Middleware::Dds(Box::new(node), dds.domain_participant(), services)
+                let mut node = dds_node(dds, &namespace, &base_name, &fqn, &params)?;
+                let services = serve(Host::Dds(&mut node))?;
+                start_spinner(&mut node, &fqn)?;
+                let participant = dds.domain_participant();
+                (Middleware::Dds(Box::new(node), participant), services)
             }
             Context::Zenoh(session) => {
                 let enclave = args.enclave.as_deref().unwrap_or("/");
                 let node = session.node(enclave, &namespace, &base_name)?;
+                let services = serve(Host::Zenoh(&node))?;
                 let rosout = zenoh_publisher(&node, "/rosout", &rosout_qos())?;
-                Middleware::Zenoh(node, Arc::new(rosout))
+                (Middleware::Zenoh(node, Arc::new(rosout)), services)
             }
         };
         let resolve = |n: &str| resolve_name(n, &namespace, &base_name);
@@ -99,6 +102,7 @@ impl Node {
             .collect();
         Ok(Node {
             middleware,
+            param_services,
             context: context.clone(),
             fqn,
             base_name,
@@ -176,7 +180,7 @@ impl Node {
     pub fn publisher<M: Message>(&mut self, name: &str, qos: QosProfile) -> Result<Publisher<M>> {
         let resolved = self.resolve(name);
         let publisher = match &mut self.middleware {
-            Middleware::Dds(node, participant, _) => {
+            Middleware::Dds(node, participant) => {
                 let topic = dds_topic(node, &resolved, M::TYPE_NAME, &qos)?;
                 let writer = node
                     .create_publisher(&topic, Some(qos.clone()))
@@ -199,7 +203,7 @@ impl Node {
     ) -> Result<Subscription<M>> {
         let resolved = self.resolve(name);
         let subscription = match &mut self.middleware {
-            Middleware::Dds(node, participant, _) => {
+            Middleware::Dds(node, participant) => {
                 let topic = dds_topic(node, &resolved, M::TYPE_NAME, &qos)?;
                 let reader = node
                     .create_subscription(&topic, Some(qos.clone()))
@@ -307,24 +311,21 @@ impl Node {
 
 impl Drop for Node {
     fn drop(&mut self) {
-        if let Middleware::Dds(.., services) = &self.middleware {
-            services.abort();
-        }
+        self.param_services.abort();
         crate::logging::remove_sink(&self.fqn);
     }
 }
 
-/// A ros2-client node with its parameters declared and served, and its spinner started.
+/// A ros2-client node with its parameters declared (for discovery; crate::param_services
+/// answers `ros2 param`) and its log going to /rosout.
 fn dds_node(
     context: &ros2_client::Context,
     namespace: &str,
     base_name: &str,
     fqn: &str,
-    specs: &[ParamSpec],
     params: &Params,
-) -> Result<(ros2_client::Node, tokio::task::JoinHandle<()>)> {
+) -> Result<ros2_client::Node> {
     let options = params.iter().fold(
-        // Served by crate::param_services instead, with descriptions and ranges.
         NodeOptions::new()
             .enable_rosout(true)
             .start_parameter_services(false),
@@ -332,10 +333,14 @@ fn dds_node(
     );
     let node_name = NodeName::new(namespace, base_name)
         .map_err(|e| anyhow::anyhow!("invalid node name {fqn}: {e:?}"))?;
-    let mut node = context
+    let node = context
         .new_node(node_name, options)
         .map_err(|e| anyhow::anyhow!("cannot create node {fqn}: {e:?}"))?;
-    let services = crate::param_services::serve(&mut node, fqn, specs.to_vec(), params.clone())?;
+    crate::logging::add_sink(fqn, node.logging_handle());
+    Ok(node)
+}
+
+fn start_spinner(node: &mut ros2_client::Node, fqn: &str) -> Result<()> {
     let spinner = node
         .spinner()
         .map_err(|e| anyhow::anyhow!("cannot start the spinner of {fqn}: {e:?}"))?;
@@ -344,8 +349,7 @@ fn dds_node(
             eprintln!("spinner stopped: {e:?}");
         }
     });
-    crate::logging::add_sink(fqn, node.logging_handle());
-    Ok((node, services))
+    Ok(())
 }
 
 /// The DDS topic of a node's resolved topic name.

@@ -7,8 +7,8 @@
 
 use std::sync::Arc;
 
-use anyhow::Result;
-use futures::future::join;
+use anyhow::{Context as _, Result};
+use futures::future::{join_all, BoxFuture, FutureExt as _};
 use ros2_client::parameters::raw;
 use ros2_client::qos::History;
 use ros2_client::rcl_interfaces::*;
@@ -109,52 +109,56 @@ impl Table {
     }
 }
 
-/// Serves `node`'s parameter services until the returned task is aborted.
+/// Where a node's services are served.
+pub(crate) enum Host<'a> {
+    Dds(&'a mut ros2_client::Node),
+    Zenoh(&'a a2v_zenoh::Node),
+}
+
+/// Serves the parameter services of the node `fqn` until the returned task is aborted.
 pub(crate) fn serve(
-    node: &mut ros2_client::Node,
+    mut host: Host,
     fqn: &str,
     specs: Vec<ParamSpec>,
     params: Params,
 ) -> Result<tokio::task::JoinHandle<()>> {
-    let list = server(node, fqn, "list_parameters", "ListParameters")?;
-    let get = server(node, fqn, "get_parameters", "GetParameters")?;
-    let types = server(node, fqn, "get_parameter_types", "GetParameterTypes")?;
-    let describe = server(node, fqn, "describe_parameters", "DescribeParameters")?;
-    let set = server(node, fqn, "set_parameters", "SetParameters")?;
-    let set_atomically = server(
-        node,
-        fqn,
-        "set_parameters_atomically",
-        "SetParametersAtomically",
-    )?;
     let table = Arc::new(Table { specs, params });
     let [t1, t2, t3, t4, t5, t6] = [(); 6].map(|()| table.clone());
-    Ok(tokio::spawn(async move {
-        let reads = join(
-            join(
-                answer(list, move |r: ListParametersRequest| t1.list(r)),
-                answer(get, move |r: GetParametersRequest| GetParametersResponse {
-                    values: r.names.iter().map(|n| t2.value(n)).collect(),
-                }),
-            ),
-            join(
-                answer(types, move |r: GetParameterTypesRequest| {
-                    GetParameterTypesResponse {
-                        values: r.names.iter().map(|n| t3.value(n).ptype).collect(),
-                    }
-                }),
-                answer(describe, move |r: DescribeParametersRequest| {
-                    DescribeParametersResponse {
-                        values: r.names.iter().map(|n| t4.describe(n)).collect(),
-                    }
-                }),
-            ),
-        );
-        let sets = join(
-            answer(set, move |r: SetParametersRequest| SetParametersResponse {
+    let services = vec![
+        host.answer(fqn, "list_parameters", "ListParameters", move |r| {
+            t1.list(r)
+        })?,
+        host.answer(fqn, "get_parameters", "GetParameters", move |r: GetParametersRequest| {
+            GetParametersResponse {
+                values: r.names.iter().map(|n| t2.value(n)).collect(),
+            }
+        })?,
+        host.answer(
+            fqn,
+            "get_parameter_types",
+            "GetParameterTypes",
+            move |r: GetParameterTypesRequest| GetParameterTypesResponse {
+                values: r.names.iter().map(|n| t3.value(n).ptype).collect(),
+            },
+        )?,
+        host.answer(
+            fqn,
+            "describe_parameters",
+            "DescribeParameters",
+            move |r: DescribeParametersRequest| DescribeParametersResponse {
+                values: r.names.iter().map(|n| t4.describe(n)).collect(),
+            },
+        )?,
+        host.answer(fqn, "set_parameters", "SetParameters", move |r: SetParametersRequest| {
+            SetParametersResponse {
                 results: r.parameter.iter().map(|p| t5.refuse(p)).collect(),
-            }),
-            answer(set_atomically, move |r: SetParametersRequest| {
+            }
+        })?,
+        host.answer(
+            fqn,
+            "set_parameters_atomically",
+            "SetParametersAtomically",
+            move |r: SetParametersRequest| {
                 let refused = r.parameter.first().map(|p| t6.refuse(p));
                 SetParametersAtomicallyResponse {
                     result: refused.unwrap_or(raw::SetParametersResult {
@@ -162,16 +166,41 @@ pub(crate) fn serve(
                         reason: String::new(),
                     }),
                 }
-            }),
-        );
-        join(reads, sets).await;
+            },
+        )?,
+    ];
+    Ok(tokio::spawn(async move {
+        join_all(services).await;
     }))
 }
 
-fn server<Req, Resp>(
+impl Host<'_> {
+    /// Serves `<fqn>/<service>`, of type `rcl_interfaces/srv/<type_name>`: the future answers
+    /// each call with `respond`'s response, for as long as it runs.
+    fn answer<Req, Resp>(
+        &mut self,
+        fqn: &str,
+        service: &str,
+        type_name: &str,
+        respond: impl Fn(Req) -> Resp + Send + 'static,
+    ) -> Result<BoxFuture<'static, ()>>
+    where
+        Req: Message + Clone + Send + Sync + 'static,
+        Resp: Message + Send + Sync + 'static,
+    {
+        let name = format!("{fqn}/{service}");
+        Ok(match self {
+            Host::Dds(node) => answer_dds(dds_server(node, &name, type_name)?, respond).boxed(),
+            Host::Zenoh(node) => {
+                answer_zenoh(zenoh_server(node, &name, type_name)?, respond).boxed()
+            }
+        })
+    }
+}
+
+fn dds_server<Req, Resp>(
     node: &mut ros2_client::Node,
-    fqn: &str,
-    service: &str,
+    name: &str,
     type_name: &str,
 ) -> Result<Server<Req, Resp>>
 where
@@ -179,20 +208,20 @@ where
     Resp: Message + 'static,
 {
     let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
-    let name = Name::new(fqn, service)
-        .map_err(|e| anyhow::anyhow!("service name {fqn}/{service}: {e:?}"))?;
+    let ros_name =
+        Name::parse(name).map_err(|e| anyhow::anyhow!("service name {name}: {e:?}"))?;
     node.create_server(
         ServiceMapping::Enhanced,
-        &name,
+        &ros_name,
         &ServiceTypeName::new("rcl_interfaces", type_name),
         qos.clone(),
         qos,
     )
-    .map_err(|e| anyhow::anyhow!("cannot serve {fqn}/{service}: {e:?}"))
+    .map_err(|e| anyhow::anyhow!("cannot serve {name}: {e:?}"))
 }
 
 /// Answers each request to `server` with `respond`'s response, for as long as it runs.
-async fn answer<Req, Resp>(server: Server<Req, Resp>, respond: impl Fn(Req) -> Resp)
+async fn answer_dds<Req, Resp>(server: Server<Req, Resp>, respond: impl Fn(Req) -> Resp)
 where
     Req: Message + Clone + 'static,
     Resp: Message + 'static,
@@ -205,6 +234,45 @@ where
                 }
             }
             Err(e) => log::warn!("a parameter service dropped an unreadable request: {e:?}"),
+        }
+    }
+}
+
+/// A parameter service as rclcpp's over rmw_zenoh: its QoS is rmw's parameters profile
+/// (reliable, volatile, the newest 1000).
+fn zenoh_server(node: &a2v_zenoh::Node, name: &str, type_name: &str) -> Result<a2v_zenoh::Server> {
+    let ros_type = format!("rcl_interfaces/srv/{type_name}");
+    let type_hash = a2v_msgs::type_hash(&ros_type)
+        .with_context(|| format!("no type hash for {ros_type}"))?;
+    node.server(a2v_zenoh::TopicInfo {
+        name: name.to_owned(),
+        dds_type: format!("rcl_interfaces::srv::dds_::{type_name}_"),
+        type_hash,
+        qos: a2v_zenoh::Qos {
+            reliable: true,
+            transient_local: false,
+            keep_all: false,
+            depth: 1000,
+        },
+    })
+}
+
+async fn answer_zenoh<Req, Resp>(server: a2v_zenoh::Server, respond: impl Fn(Req) -> Resp)
+where
+    Req: Message,
+    Resp: Message,
+{
+    let name = server.service().name.clone();
+    while let Some(call) = server.recv().await {
+        let answered = match call {
+            Ok(call) => match a2v_msgs::from_cdr::<Req>(&call.cdr) {
+                Ok(request) => call.reply(a2v_msgs::to_cdr(&respond(request))).await,
+                Err(e) => Err(anyhow::anyhow!("an unreadable request: {e}")),
+            },
+            Err(e) => Err(e),
+        };
+        if let Err(e) = answered {
+            log::warn!("{name} dropped a call: {e:#}");
         }
     }
 }

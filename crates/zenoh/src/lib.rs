@@ -4,12 +4,15 @@
 //! tokens under `@ros2_lv`. Transient local is Zenoh's advanced publisher (a cache late
 //! subscribers query) and subscriber (which queries it), as in rmw_zenoh.
 //!
+//! Services are queryables that answer each call (see [`service`]).
+//!
 //! Raw CDR in and out: the user serializes (a recorder need not decode at all).
 
 pub mod attachment;
 pub mod config;
 pub mod graph;
 pub mod keys;
+pub mod service;
 
 use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -29,6 +32,7 @@ use zenoh_ext::{
 pub use attachment::Attachment;
 pub use graph::Graph;
 pub use keys::{EntityKind, Qos, TopicInfo};
+pub use service::{Request, Server};
 
 /// Zenoh's errors (boxed) as anyhow's, with what was being done.
 fn z<T>(result: zenoh::Result<T>, doing: impl FnOnce() -> String) -> Result<T> {
@@ -284,12 +288,9 @@ impl Publisher {
 
     /// Puts one CDR payload (encapsulation header included), stamped now.
     pub async fn put(&self, cdr: Vec<u8>) -> Result<()> {
-        let source_time = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos() as i64);
         let attachment = Attachment {
             sequence: self.sequence.fetch_add(1, Ordering::Relaxed) + 1,
-            source_time,
+            source_time: now_ns(),
             gid: self.gid,
         };
         let put = self
@@ -301,6 +302,13 @@ impl Publisher {
             format!("cannot put on {}", self.publisher.key_expr())
         })
     }
+}
+
+/// Nanoseconds since the epoch, as attachments stamp.
+fn now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
 }
 
 /// A sample as received: its CDR payload and what its attachment says.

@@ -1,12 +1,13 @@
 //! `a2v bag info`: what `ros2 bag info` prints, read from the files themselves (so it also works
-//! on a cut-off bag whose metadata.yaml is stale).
+//! on a cut-off bag whose metadata.yaml is stale): from each file's summary where it has one,
+//! without reading the data, so a bag of any size answers at once.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
 
-use crate::reader::{bag_files, scan_file};
+use crate::reader::{bag_files, contents};
 
 pub fn info(bag: &Path) -> Result<String> {
     let files = bag_files(bag)?;
@@ -16,25 +17,28 @@ pub fn info(bag: &Path) -> Result<String> {
     let mut warnings = Vec::new();
     for path in &files {
         size += std::fs::metadata(path)?.len();
-        let scan = scan_file(path)?;
-        if let Some(why) = scan.truncated {
+        let file = contents(path)?;
+        if let Some(why) = file.truncated {
             warnings.push(format!(
                 "{} is cut off ({why}); `a2v bag reindex` repairs it",
                 path.display()
             ));
-        } else if !scan.has_summary {
+        } else if !file.has_summary {
             warnings.push(format!(
                 "{} has no summary; `a2v bag reindex` adds one",
                 path.display()
             ));
         }
-        for m in &scan.messages {
-            start = start.min(m.log_time);
-            end = end.max(m.log_time);
-            count += 1;
-            match topics.iter_mut().find(|t| t.0 == m.topic) {
-                Some(t) => t.2 += 1,
-                None => topics.push((m.topic.clone(), m.type_name.clone(), 1)),
+        if file.message_count > 0 {
+            start = start.min(file.start);
+            end = end.max(file.end);
+            count += file.message_count;
+        }
+        for t in file.topics {
+            let n = file.counts.get(&t.name).copied().unwrap_or(0);
+            match topics.iter_mut().find(|(name, ..)| *name == t.name) {
+                Some(known) => known.2 += n,
+                None => topics.push((t.name, t.type_name, n)),
             }
         }
     }

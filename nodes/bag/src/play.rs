@@ -1,7 +1,7 @@
 //! `a2v bag play`: republishes a bag with its original timing (scaled by `rate`) and the QoS
 //! each topic was recorded with, over DDS or Zenoh.
 
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -13,7 +13,7 @@ use rustdds::{QosPolicies, TopicKind};
 
 use crate::metadata::BagMetadata;
 use crate::raw::{RawAdapter, RawCdr};
-use crate::reader::{bag_files, scan_file};
+use crate::reader::{bag_files, contents, Merged};
 
 #[derive(Clone, Debug)]
 pub struct PlayOptions {
@@ -38,21 +38,30 @@ pub async fn play(
     if !(options.rate > 0.0 && options.rate.is_finite()) {
         anyhow::bail!("--rate must be a positive number, got {}", options.rate);
     }
-    let mut messages = Vec::new();
+    let files = bag_files(&options.bag)?;
+    let wanted: Option<BTreeSet<String>> =
+        (!options.topics.is_empty()).then(|| options.topics.iter().cloned().collect());
+    let is_wanted = |topic: &str| wanted.as_ref().is_none_or(|w| w.contains(topic));
     let mut topics = HashMap::new();
-    for path in bag_files(&options.bag)? {
-        let scan = scan_file(&path)?;
-        if let Some(why) = &scan.truncated {
+    let mut count = 0;
+    let mut cut_off = BTreeSet::new();
+    for path in &files {
+        let file = contents(path)?;
+        if let Some(why) = &file.truncated {
             log(format!(
                 "{} ends early ({why}); playing its {} complete messages",
                 path.display(),
-                scan.messages.len()
+                file.message_count
             ));
+            cut_off.insert(path.clone());
         }
-        for t in scan.topics {
-            topics.entry(t.name.clone()).or_insert(t);
+        for t in file.topics {
+            let n = file.counts.get(&t.name).copied().unwrap_or(0);
+            if is_wanted(&t.name) && n > 0 {
+                count += n;
+                topics.entry(t.name.clone()).or_insert(t);
+            }
         }
-        messages.extend(scan.messages);
     }
     // metadata.yaml may carry the QoS where the MCAP channel metadata does not.
     if let Ok(meta) = BagMetadata::read(&options.bag) {
@@ -64,19 +73,13 @@ pub async fn play(
             }
         }
     }
-    messages.retain(|m| options.topics.is_empty() || options.topics.contains(&m.topic));
-    messages.sort_by_key(|m| m.log_time);
-    let Some(first) = messages.first().map(|m| m.log_time) else {
+    if count == 0 {
         log("the bag holds no messages to play".into());
         return Ok(0);
-    };
-
+    }
     let mut writers = HashMap::new();
     let outlet = Outlet::new(context)?;
     for (name, t) in &topics {
-        if !messages.iter().any(|m| &m.topic == name) {
-            continue;
-        }
         let qos: QosProfile = t
             .offered_qos_profiles
             .first()
@@ -103,8 +106,7 @@ pub async fn play(
         }
     }
     log(format!(
-        "playing {} messages on {} topics at rate {}",
-        messages.len(),
+        "playing {count} messages on {} topics at rate {}",
         writers.len(),
         options.rate
     ));
@@ -112,16 +114,26 @@ pub async fn play(
 
     let mut sent = 0u64;
     loop {
+        // One message of each file in memory at a time, read just before it is due.
+        let mut messages = Merged::open(&files, wanted.as_ref())?;
         let start = tokio::time::Instant::now();
-        for m in &messages {
-            let offset = Duration::from_nanos(((m.log_time - first) as f64 / options.rate) as u64);
+        let mut first = None;
+        for m in messages.by_ref() {
+            let first = *first.get_or_insert(m.log_time);
+            let since_first = m.log_time.saturating_sub(first);
+            let offset = Duration::from_nanos((since_first as f64 / options.rate) as u64);
             tokio::select! {
                 _ = tokio::time::sleep_until(start + offset) => {}
                 _ = shutdown.requested() => return Ok(sent),
             }
-            match writers[&m.topic].write(m.data.clone()).await {
+            match writers[&m.topic].write(m.data).await {
                 Ok(()) => sent += 1,
                 Err(e) => log(format!("cannot publish a message on {}: {e:#}", m.topic)),
+            }
+        }
+        for (path, why) in messages.truncated() {
+            if cut_off.insert(path.to_owned()) {
+                log(format!("{} is damaged ({why}); played what came before", path.display()));
             }
         }
         if !options.looped || shutdown.is_triggered() {

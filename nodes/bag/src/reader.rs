@@ -1,9 +1,17 @@
 //! Reads rosbag2 MCAP bags: a bag folder (metadata.yaml + files) or a bare .mcap. Files cut off
-//! mid-write are read up to their last complete record.
+//! mid-write are read up to their last complete record. Nothing here holds more than one chunk
+//! of a file in memory (chunks that overlap in time, when read in log-time order): a bag of any
+//! size is read in bounded memory.
 
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs::File;
+use std::io::BufReader;
+use std::os::unix::fs::FileExt as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
+use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions};
+use mcap::sans_io::LinearReaderOptions;
 
 use crate::metadata::{BagMetadata, TopicMetadata, METADATA_FILE};
 use crate::qos::QosYaml;
@@ -18,11 +26,16 @@ pub struct StoredMessage {
     pub data: Vec<u8>,
 }
 
-/// What a pass over one MCAP file found.
+/// What one MCAP file holds, without its messages' data.
 #[derive(Debug, Default)]
-pub struct FileScan {
-    pub messages: Vec<StoredMessage>,
+pub struct FileContents {
     pub topics: Vec<TopicMetadata>,
+    /// Messages per topic.
+    pub counts: BTreeMap<String, u64>,
+    pub message_count: u64,
+    /// Log times of the first and last message (0 and 0 for none).
+    pub start: u64,
+    pub end: u64,
     /// Why reading stopped early, for a file cut off or damaged mid-way.
     pub truncated: Option<String>,
     pub has_summary: bool,
@@ -64,47 +77,261 @@ pub fn bag_files(path: &Path) -> Result<Vec<PathBuf>> {
     Ok(found)
 }
 
-/// Reads every complete message of one MCAP file, in file order.
-pub fn scan_file(path: &Path) -> Result<FileScan> {
-    let file =
-        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+/// The file's summary section, if it has a complete one.
+fn summary(file: &File, path: &Path) -> Result<Option<mcap::Summary>> {
     // SAFETY: the map is read-only and lives only for this function; a bag being appended to
-    // concurrently only grows, which the reader tolerates as truncation.
-    let map = unsafe { memmap2::Mmap::map(&file) }
+    // concurrently only grows, which the reader tolerates as a file without a summary. Only
+    // the footer and the summary section are touched, so the map costs no memory for the data.
+    let map = unsafe { memmap2::Mmap::map(file) }
         .with_context(|| format!("cannot map {}", path.display()))?;
-    let mut scan = FileScan {
-        has_summary: matches!(mcap::Summary::read(&map), Ok(Some(_))),
-        ..Default::default()
+    Ok(mcap::Summary::read(&map).ok().flatten())
+}
+
+/// What `path` holds: from its summary's statistics where it has them (without reading the
+/// data), otherwise from one pass over its records.
+pub fn contents(path: &Path) -> Result<FileContents> {
+    let file = open(path)?;
+    if let Some(summary) = summary(&file, path)? {
+        if let Some(stats) = &summary.stats {
+            let mut channels: Vec<_> = summary.channels.values().collect();
+            channels.sort_by_key(|c| c.id);
+            let counts = channels
+                .iter()
+                .map(|c| {
+                    let n = stats.channel_message_counts.get(&c.id).copied();
+                    (c.topic.clone(), n.unwrap_or(0))
+                })
+                .collect();
+            return Ok(FileContents {
+                topics: channels.iter().map(|c| topic_from_channel(c)).collect(),
+                counts,
+                message_count: stats.message_count,
+                start: stats.message_start_time,
+                end: stats.message_end_time,
+                truncated: None,
+                has_summary: true,
+            });
+        }
+    }
+    let mut contents = FileContents {
+        has_summary: false,
+        ..FileContents::default()
     };
-    let stream =
-        mcap::MessageStream::new_with_options(&map, mcap::read::Options::IgnoreEndMagic.into())
-            .with_context(|| format!("{} is not an MCAP file", path.display()))?;
-    for item in stream {
-        match item {
-            Ok(m) => {
-                if !scan.topics.iter().any(|t| t.name == m.channel.topic) {
-                    scan.topics.push(topic_from_channel(&m.channel));
-                }
-                scan.messages.push(StoredMessage {
-                    topic: m.channel.topic.clone(),
-                    type_name: m
-                        .channel
-                        .schema
+    let mut messages = FileMessages::linear(file, None);
+    contents.start = u64::MAX;
+    for m in messages.by_ref() {
+        contents.start = contents.start.min(m.log_time);
+        contents.end = contents.end.max(m.log_time);
+        contents.message_count += 1;
+        *contents.counts.entry(m.topic).or_default() += 1;
+    }
+    if contents.message_count == 0 {
+        contents.start = 0;
+    }
+    contents.topics = messages.topics;
+    contents.truncated = messages.truncated;
+    Ok(contents)
+}
+
+/// Streams the complete messages of one MCAP file: in log-time order from its index where it
+/// has one, in file order otherwise (a file cut off mid-write). `topics`, where given, are the
+/// only ones read; with an index, chunks that hold none of them are not read at all.
+pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMessages> {
+    let file = open(path)?;
+    let indexed = summary(&file, path)?.filter(|s| !s.chunk_indexes.is_empty());
+    let Some(summary) = indexed else {
+        return Ok(FileMessages::linear(file, topics));
+    };
+    let mut options = IndexedReaderOptions::new();
+    if let Some(topics) = topics {
+        options = options.include_topics(topics.iter().cloned());
+    }
+    let reader = IndexedReader::new_with_options(&summary, options)
+        .with_context(|| format!("cannot index {}", path.display()))?;
+    let mut channels: Vec<_> = summary.channels.values().collect();
+    channels.sort_by_key(|c| c.id);
+    Ok(FileMessages {
+        topics: channels.iter().map(|c| topic_from_channel(c)).collect(),
+        source: Source::Indexed {
+            file,
+            reader: Box::new(reader),
+            summary: Box::new(summary),
+            buffer: Vec::new(),
+        },
+        wanted: None,
+        truncated: None,
+    })
+}
+
+/// Every complete message of one file, in memory: for tests and small files only.
+pub fn read_all(path: &Path) -> Result<Vec<StoredMessage>> {
+    Ok(messages(path, None)?.collect())
+}
+
+fn open(path: &Path) -> Result<File> {
+    File::open(path).with_context(|| format!("cannot open {}", path.display()))
+}
+
+/// An iterator over one file's messages; once it ends, `truncated` says why if it ended early.
+pub struct FileMessages {
+    /// The file's topics: all of them from an index, those seen so far otherwise.
+    pub topics: Vec<TopicMetadata>,
+    pub truncated: Option<String>,
+    source: Source,
+    /// Topics to keep, where the source cannot leave the others unread.
+    wanted: Option<BTreeSet<String>>,
+}
+
+enum Source {
+    Indexed {
+        file: File,
+        reader: Box<IndexedReader>,
+        summary: Box<mcap::Summary>,
+        buffer: Vec<u8>,
+    },
+    Linear(Box<mcap::io::MessageReader<BufReader<File>>>),
+}
+
+impl FileMessages {
+    fn linear(file: File, topics: Option<&BTreeSet<String>>) -> FileMessages {
+        // Ends at the data end record: the summary after it repeats what was read.
+        let options = LinearReaderOptions::default().with_skip_end_magic(true);
+        let reader = mcap::io::MessageReader::new_with_options(BufReader::new(file), options);
+        FileMessages {
+            topics: Vec::new(),
+            truncated: None,
+            source: Source::Linear(Box::new(reader)),
+            wanted: topics.cloned(),
+        }
+    }
+
+    fn next_message(&mut self) -> mcap::McapResult<Option<StoredMessage>> {
+        match &mut self.source {
+            Source::Linear(reader) => {
+                for m in reader.by_ref() {
+                    let m = m?;
+                    if !self.topics.iter().any(|t| t.name == m.channel.topic) {
+                        self.topics.push(topic_from_channel(&m.channel));
+                    }
+                    if self
+                        .wanted
                         .as_ref()
-                        .map(|s| s.name.clone())
-                        .unwrap_or_default(),
-                    log_time: m.log_time,
-                    publish_time: m.publish_time,
-                    data: m.data.into_owned(),
-                });
+                        .is_some_and(|w| !w.contains(&m.channel.topic))
+                    {
+                        continue;
+                    }
+                    return Ok(Some(StoredMessage {
+                        topic: m.channel.topic.clone(),
+                        type_name: schema_name(&m.channel),
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                        data: m.data.into_owned(),
+                    }));
+                }
+                Ok(None)
             }
+            Source::Indexed {
+                file,
+                reader,
+                summary,
+                buffer,
+            } => loop {
+                match reader.next_event().transpose()? {
+                    None => return Ok(None),
+                    Some(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
+                        // A summary that lies must not have us allocate what the file lacks.
+                        if offset.saturating_add(length as u64) > file.metadata()?.len() {
+                            return Err(mcap::McapError::BadIndex);
+                        }
+                        buffer.resize(length, 0);
+                        file.read_exact_at(buffer, offset)?;
+                        reader.insert_chunk_record_data(offset, buffer)?;
+                    }
+                    Some(IndexedReadEvent::Message { header, data }) => {
+                        let channel = summary
+                            .channels
+                            .get(&header.channel_id)
+                            .ok_or(mcap::McapError::UnknownChannel(
+                                header.sequence,
+                                header.channel_id,
+                            ))?;
+                        return Ok(Some(StoredMessage {
+                            topic: channel.topic.clone(),
+                            type_name: schema_name(channel),
+                            log_time: header.log_time,
+                            publish_time: header.publish_time,
+                            data: data.to_vec(),
+                        }));
+                    }
+                }
+            },
+        }
+    }
+}
+
+impl Iterator for FileMessages {
+    type Item = StoredMessage;
+
+    fn next(&mut self) -> Option<StoredMessage> {
+        if self.truncated.is_some() {
+            return None;
+        }
+        match self.next_message() {
+            Ok(m) => m,
             Err(e) => {
-                scan.truncated = Some(e.to_string());
-                break;
+                self.truncated = Some(e.to_string());
+                None
             }
         }
     }
-    Ok(scan)
+}
+
+/// The messages of several files (a bag's), merged in log-time order, one message of each file
+/// held at a time.
+pub struct Merged {
+    files: Vec<(PathBuf, FileMessages)>,
+    heads: Vec<Option<StoredMessage>>,
+}
+
+impl Merged {
+    pub fn open(paths: &[PathBuf], topics: Option<&BTreeSet<String>>) -> Result<Merged> {
+        let mut files = Vec::new();
+        for path in paths {
+            files.push((path.clone(), messages(path, topics)?));
+        }
+        let heads = files.iter_mut().map(|(_, f)| f.next()).collect();
+        Ok(Merged { files, heads })
+    }
+
+    /// Each file that ended early, with why.
+    pub fn truncated(&self) -> impl Iterator<Item = (&Path, &str)> {
+        self.files
+            .iter()
+            .filter_map(|(p, f)| Some((p.as_path(), f.truncated.as_deref()?)))
+    }
+}
+
+impl Iterator for Merged {
+    type Item = StoredMessage;
+
+    fn next(&mut self) -> Option<StoredMessage> {
+        let (i, _) = self
+            .heads
+            .iter()
+            .enumerate()
+            .filter_map(|(i, h)| Some((i, h.as_ref()?.log_time)))
+            .min_by_key(|&(i, t)| (t, i))?;
+        let next = self.files[i].1.next();
+        std::mem::replace(&mut self.heads[i], next)
+    }
+}
+
+fn schema_name(channel: &mcap::Channel) -> String {
+    channel
+        .schema
+        .as_ref()
+        .map(|s| s.name.clone())
+        .unwrap_or_default()
 }
 
 fn topic_from_channel(channel: &mcap::Channel) -> TopicMetadata {
@@ -115,11 +342,7 @@ fn topic_from_channel(channel: &mcap::Channel) -> TopicMetadata {
         .unwrap_or_default();
     TopicMetadata {
         name: channel.topic.clone(),
-        type_name: channel
-            .schema
-            .as_ref()
-            .map(|s| s.name.clone())
-            .unwrap_or_default(),
+        type_name: schema_name(channel),
         serialization_format: channel.message_encoding.clone(),
         offered_qos_profiles: qos,
         type_description_hash: channel
@@ -127,5 +350,115 @@ fn topic_from_channel(channel: &mcap::Channel) -> TopicMetadata {
             .get("topic_type_hash")
             .cloned()
             .unwrap_or_default(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BagOptions, BagWriter};
+
+    /// /a's messages, then /b's, each message a chunk of its own; returns the file.
+    fn two_topics(dir: &Path) -> PathBuf {
+        let _ = std::fs::remove_dir_all(dir);
+        let options = BagOptions {
+            chunk_size: 1024,
+            ..BagOptions::default()
+        };
+        let mut bag = BagWriter::create(dir, options).unwrap();
+        for topic in ["/a", "/b"] {
+            bag.add_topic(topic, "std_msgs/msg/String", vec![]).unwrap();
+        }
+        let payload = a2v_msgs::to_cdr(&a2v_msgs::std_msgs::String {
+            data: "x".repeat(2000),
+        });
+        for (k, topic) in ["/a", "/b"].into_iter().enumerate() {
+            for i in 0..10 {
+                let t = (k as u64 * 10 + i) * 1_000_000;
+                bag.write(topic, t, t, &payload).unwrap();
+            }
+        }
+        bag.close().unwrap();
+        bag_files(dir).unwrap().remove(0)
+    }
+
+    #[test]
+    fn a_topic_filter_leaves_the_other_topics_chunks_unread() {
+        let dir = std::env::temp_dir().join(format!("a2v-reader-filter-{}", std::process::id()));
+        let path = two_topics(&dir);
+        // Overwrite every chunk that holds /b (the later half) with bytes no reader can parse.
+        let summary = summary(&open(&path).unwrap(), &path).unwrap().unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let b_chunks: Vec<_> = summary
+            .chunk_indexes
+            .iter()
+            .filter(|c| c.message_start_time >= 10_000_000)
+            .collect();
+        assert!(b_chunks.len() >= 10, "each /b message is a chunk of its own");
+        for chunk in b_chunks {
+            let start = chunk.compressed_data_offset().unwrap() as usize;
+            bytes[start..start + chunk.compressed_size as usize].fill(0xff);
+        }
+        std::fs::write(&path, bytes).unwrap();
+
+        let only_a = BTreeSet::from(["/a".to_owned()]);
+        let mut a = messages(&path, Some(&only_a)).unwrap();
+        let times: Vec<u64> = a.by_ref().map(|m| m.log_time / 1_000_000).collect();
+        assert_eq!(times, (0..10).collect::<Vec<_>>());
+        assert_eq!(a.truncated, None, "no chunk of /b was read");
+        // The damage is there to be found by a reader of every topic.
+        let mut all = messages(&path, None).unwrap();
+        assert_eq!(all.by_ref().count(), 10);
+        assert!(all.truncated.is_some());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_bag_of_several_files_is_read_in_log_time_order_and_a_cut_off_one_up_to_its_cut() {
+        let dir = std::env::temp_dir().join(format!("a2v-reader-merge-{}", std::process::id()));
+        let path = two_topics(&dir);
+        let whole = std::fs::read(&path).unwrap();
+        // A second file whose messages fall between the first's, cut off mid-way (no summary).
+        let second = dir.join("late.mcap");
+        let small_chunks = BagOptions {
+            chunk_size: 64,
+            ..BagOptions::default()
+        };
+        let mut writer = crate::writer::write_options(&small_chunks)
+            .create(std::io::BufWriter::new(File::create(&second).unwrap()))
+            .unwrap();
+        let topic = TopicMetadata {
+            name: "/c".into(),
+            type_name: "std_msgs/msg/String".into(),
+            serialization_format: "cdr".into(),
+            offered_qos_profiles: vec![],
+            type_description_hash: String::new(),
+        };
+        let id = crate::writer::add_channel(&mut writer, &topic).unwrap();
+        for i in 0..20u32 {
+            let t = u64::from(i) * 1_000_000 + 500_000;
+            let header = mcap::records::MessageHeader {
+                channel_id: id,
+                sequence: i,
+                log_time: t,
+                publish_time: t,
+            };
+            writer.write_to_known_channel(&header, &[0, 1, 0, 0]).unwrap();
+        }
+        writer.finish().unwrap();
+        drop(writer);
+        let full = std::fs::read(&second).unwrap();
+        std::fs::write(&second, &full[..full.len() / 3]).unwrap();
+
+        let cut = contents(&second).unwrap();
+        assert!(!cut.has_summary && cut.truncated.is_some());
+        assert!(cut.message_count > 0 && cut.message_count < 20);
+        let mut merged = Merged::open(&[path.clone(), second.clone()], None).unwrap();
+        let times: Vec<u64> = merged.by_ref().map(|m| m.log_time).collect();
+        assert_eq!(times.len() as u64, 20 + cut.message_count);
+        assert!(times.windows(2).all(|w| w[0] <= w[1]), "{times:?}");
+        assert_eq!(merged.truncated().count(), 1);
+        assert_eq!(std::fs::read(&path).unwrap(), whole, "reading changes nothing");
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

@@ -8,7 +8,8 @@ use std::path::Path;
 use anyhow::{Context as _, Result};
 
 use crate::metadata::{BagMetadata, FileInfo, Nanoseconds, StartingTime, TopicWithCount};
-use crate::reader::{bag_files, scan_file};
+use crate::metadata::TopicMetadata;
+use crate::reader::{bag_files, contents, messages};
 use crate::writer::{add_channel, summarize, write_options, BagOptions};
 
 #[derive(Debug)]
@@ -23,39 +24,30 @@ pub fn reindex(bag_dir: &Path, options: &BagOptions) -> Result<ReindexReport> {
     let mut topics: BTreeMap<String, TopicWithCount> = BTreeMap::new();
     let mut repaired = Vec::new();
     for path in bag_files(bag_dir)? {
-        let scan = scan_file(&path)?;
+        let file = contents(&path)?;
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        if !scan.has_summary || scan.truncated.is_some() {
-            rewrite(&path, &scan, options)?;
-            repaired.push((name.clone(), scan.truncated.clone()));
+        if !file.has_summary || file.truncated.is_some() {
+            rewrite(&path, &file.topics, options)?;
+            repaired.push((name.clone(), file.truncated.clone()));
         }
-        for t in &scan.topics {
+        for t in &file.topics {
             topics
                 .entry(t.name.clone())
                 .or_insert_with(|| TopicWithCount {
                     topic_metadata: t.clone(),
                     message_count: 0,
-                });
+                })
+                .message_count += file.counts.get(&t.name).copied().unwrap_or(0);
         }
-        for m in &scan.messages {
-            topics.get_mut(&m.topic).unwrap().message_count += 1;
-        }
-        let start = scan.messages.iter().map(|m| m.log_time).min().unwrap_or(0);
-        let end = scan
-            .messages
-            .iter()
-            .map(|m| m.log_time)
-            .max()
-            .unwrap_or(start);
         files.push(FileInfo {
             path: name,
             starting_time: StartingTime {
-                nanoseconds_since_epoch: start,
+                nanoseconds_since_epoch: file.start,
             },
             duration: Nanoseconds {
-                nanoseconds: end - start,
+                nanoseconds: file.end - file.start,
             },
-            message_count: scan.messages.len() as u64,
+            message_count: file.message_count,
         });
     }
     let metadata = summarize(&files, topics.into_values().collect());
@@ -65,17 +57,18 @@ pub fn reindex(bag_dir: &Path, options: &BagOptions) -> Result<ReindexReport> {
     Ok(ReindexReport { metadata, repaired })
 }
 
-fn rewrite(path: &Path, scan: &crate::reader::FileScan, options: &BagOptions) -> Result<()> {
+/// Rewrites `path` from its complete messages, one at a time.
+fn rewrite(path: &Path, topics: &[TopicMetadata], options: &BagOptions) -> Result<()> {
     let tmp = path.with_extension("mcap.reindex");
     {
         let file = std::fs::File::create(&tmp)
             .with_context(|| format!("cannot create {}", tmp.display()))?;
         let mut writer = write_options(options).create(std::io::BufWriter::new(file))?;
         let mut channels = BTreeMap::new();
-        for t in &scan.topics {
+        for t in topics {
             channels.insert(t.name.clone(), (add_channel(&mut writer, t)?, 0u32));
         }
-        for m in &scan.messages {
+        for m in messages(path, None)? {
             let (id, seq) = channels.get_mut(&m.topic).unwrap();
             *seq += 1;
             let header = mcap::records::MessageHeader {

@@ -365,7 +365,7 @@ pub(crate) fn summarize(files: &[FileInfo], topics: Vec<TopicWithCount>) -> BagM
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reader::{bag_files, scan_file};
+    use crate::reader::{bag_files, contents, read_all};
 
     #[test]
     fn splits_by_duration_and_lists_every_file_in_metadata() {
@@ -409,9 +409,9 @@ mod tests {
         assert_eq!(meta.duration.nanoseconds, 2_400_000_000);
         assert_eq!(BagMetadata::read(&dir).unwrap(), meta);
         let files = bag_files(&dir).unwrap();
-        let scans: Vec<_> = files.iter().map(|f| scan_file(f).unwrap()).collect();
+        let scans: Vec<_> = files.iter().map(|f| contents(f).unwrap()).collect();
         assert!(scans.iter().all(|s| s.has_summary && s.truncated.is_none()));
-        assert_eq!(scans.iter().map(|s| s.messages.len()).sum::<usize>(), 25);
+        assert_eq!(scans.iter().map(|s| s.message_count).sum::<u64>(), 25);
         assert!(BagWriter::create(&dir, BagOptions::default())
             .err()
             .unwrap()
@@ -452,7 +452,7 @@ mod tests {
             }
             bag.close().unwrap();
             let file = dir.join(format!("level{level}_0.mcap"));
-            assert_eq!(scan_file(&file).unwrap().messages.len(), 4);
+            assert_eq!(read_all(&file).unwrap().len(), 4);
             std::fs::metadata(file).unwrap().len()
         };
         let (fastest, fast, thorough) = (size(-7), size(1), size(15));

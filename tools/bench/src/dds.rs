@@ -1,8 +1,10 @@
 //! `a2v-bench dds`: image streams on loopback, reliable: ours→ours, ours→Cyclone and
 //! Cyclone→Cyclone, ours→Fast DDS, Fast DDS→ours and Fast DDS→Fast DDS (the peers' own pairs
-//! are the baselines, in the same run), and with DDS Security (SROS2's governance: everything
-//! encrypted) ours→ours, ours→Fast DDS and Fast DDS→Fast DDS; with delivery, throughput and
-//! latency.
+//! are the baselines, in the same run; Fast DDS→Fast DDS also over UDPv4 only, the transport
+//! ours→Fast DDS has, since on one host Fast DDS prefers shared memory), and with DDS Security
+//! (SROS2's governance: everything encrypted) ours→ours, ours→Fast DDS and Fast DDS→Fast DDS;
+//! with delivery, delivery within 100 ms, throughput, latency, and the datagrams the kernel
+//! dropped for full socket receive buffers meanwhile.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -43,6 +45,8 @@ pub struct Outcome {
     /// From the first message received to the last, plus one period.
     pub seconds: f64,
     pub latency_ns: Vec<u64>,
+    /// UDP datagrams the kernel dropped for a full socket receive buffer meanwhile (DDS only).
+    pub udp_drops: Option<u64>,
 }
 
 impl Outcome {
@@ -56,8 +60,9 @@ impl Outcome {
                 .unwrap_or("–".into())
         };
         let mbps = self.received as f64 * self.spec.bytes() as f64 / self.seconds.max(1e-9) / 1e6;
+        let in_time = lat.iter().filter(|&&ns| ns <= 100_000_000).count();
         format!(
-            "| {} | {}×{} | {} × {} Hz | {}/{} | {:.1} | {:.1} | {} | {} |",
+            "| {} | {}×{} | {} × {} Hz | {}/{} | {}/{} | {:.1} | {:.1} | {} | {} |",
             self.path,
             self.spec.size,
             self.spec.size,
@@ -65,15 +70,34 @@ impl Outcome {
             self.spec.rate,
             self.received,
             sent,
+            in_time,
+            sent,
             self.received as f64 / self.seconds.max(1e-9),
             mbps,
             pct(0.5),
             pct(0.99)
-        )
+        ) + &self.udp_drops.map_or(String::new(), |n| format!(" {n} |"))
     }
 }
 
-pub const DDS_HEADER: &str = "| path | image | streams | delivered | msg/s | MB/s | p50 ms | p99 ms |\n|---|---|---|---|---|---|---|---|";
+/// The kernel's count of UDP datagrams dropped for a full receive buffer (`RcvbufErrors` in
+/// /proc/net/snmp), for every socket of this network namespace.
+fn udp_receive_buffer_errors() -> u64 {
+    let snmp = std::fs::read_to_string("/proc/net/snmp").unwrap_or_default();
+    let mut udp = snmp.lines().filter(|l| l.starts_with("Udp: "));
+    let (Some(names), Some(values)) = (udp.next(), udp.next()) else {
+        return 0;
+    };
+    names
+        .split_whitespace()
+        .zip(values.split_whitespace())
+        .find(|(name, _)| *name == "RcvbufErrors")
+        .and_then(|(_, value)| value.parse().ok())
+        .unwrap_or(0)
+}
+
+pub const HEADER: &str = "| path | image | streams | delivered | within 100 ms | msg/s | MB/s | p50 ms | p99 ms |\n|---|---|---|---|---|---|---|---|---|";
+pub const DDS_HEADER: &str = "| path | image | streams | delivered | within 100 ms | msg/s | MB/s | p50 ms | p99 ms | UDP drops |\n|---|---|---|---|---|---|---|---|---|---|";
 
 fn python() -> Result<String> {
     std::env::var("A2V_PYTHON")
@@ -325,12 +349,18 @@ fn fastdds_peer() -> Result<String> {
         .context("A2V_FASTDDS_PEER is unset: source the env file scripts/setup.sh prints")
 }
 
+/// The variable that holds a Fast DDS peer to UDP (no shared memory), as between hosts.
+fn udp_only(on: bool) -> Option<(&'static str, &'static str)> {
+    on.then_some(("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4"))
+}
+
 /// The native Fast DDS subscriber (tests/interop/fastdds_peer.cpp) on the benchmark streams,
 /// printing each sample's receive time and stamp.
 fn fastdds_sub(
     domain: u16,
     spec: StreamSpec,
     keys: Option<&Keys>,
+    udp: bool,
 ) -> Result<(std::process::Child, BufReader<std::process::ChildStdout>)> {
     let mut child = Command::new(fastdds_peer()?)
         .arg("sub")
@@ -339,6 +369,7 @@ fn fastdds_sub(
         .args(["--timeout", &(spec.seconds + 20.0).to_string(), "--stamps"])
         .env("ROS_DOMAIN_ID", domain.to_string())
         .envs(security_vars(keys, SUB_ENCLAVE))
+        .envs(udp_only(udp))
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()?;
@@ -374,7 +405,7 @@ fn fastdds_result(
 }
 
 /// The native Fast DDS publisher of the benchmark streams, to the end of its acknowledgements.
-fn fastdds_publish(domain: u16, spec: StreamSpec, keys: Option<&Keys>) -> Result<()> {
+fn fastdds_publish(domain: u16, spec: StreamSpec, keys: Option<&Keys>, udp: bool) -> Result<()> {
     let status = Command::new(fastdds_peer()?)
         .arg("images")
         .args(["--streams", &spec.streams.to_string()])
@@ -383,6 +414,7 @@ fn fastdds_publish(domain: u16, spec: StreamSpec, keys: Option<&Keys>) -> Result
         .args(["--count", &spec.count().to_string()])
         .env("ROS_DOMAIN_ID", domain.to_string())
         .envs(security_vars(keys, PUB_ENCLAVE))
+        .envs(udp_only(udp))
         .status()?;
     if !status.success() {
         bail!("the Fast DDS benchmark publisher failed");
@@ -414,19 +446,22 @@ fn cyclone_publish(repo: &Path, domain: u16, spec: StreamSpec) -> Result<()> {
 }
 
 pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<Outcome>> {
-    const PATHS: usize = 9;
+    const PATHS: usize = 10;
     let mut outcomes = Vec::new();
     for (n, spec) in specs.iter().enumerate() {
         let spec = *spec;
         let domain = 100 + (n * PATHS) as u16;
         let ours_limit = Duration::from_secs_f64(spec.seconds + 20.0);
+        let mut drops_before = udp_receive_buffer_errors();
         let mut measured = |path, (received, seconds, latency_ns)| {
+            let drops = udp_receive_buffer_errors();
             let outcome = Outcome {
                 path,
                 spec,
                 received,
                 seconds,
                 latency_ns,
+                udp_drops: Some(drops - std::mem::replace(&mut drops_before, drops)),
             };
             println!("{}", outcome.row());
             outcomes.push(outcome);
@@ -453,7 +488,7 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<O
         measured("Cyclone → Cyclone", python_result(child, out, spec)?);
 
         for (d, secured) in [(3, None), (7, Some(keys))] {
-            let (child, out) = fastdds_sub(domain + d, spec, secured)?;
+            let (child, out) = fastdds_sub(domain + d, spec, secured, false)?;
             publish_ours(domain + d, spec, secured).await?;
             let got =
                 tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
@@ -466,16 +501,17 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<O
         }
 
         let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit, None));
-        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None)).await??;
+        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None, false)).await??;
         measured("Fast DDS → ours", sub.await??);
 
-        for (d, secured) in [(5, None), (8, Some(keys))] {
-            let (child, out) = fastdds_sub(domain + d, spec, secured)?;
-            fastdds_publish(domain + d, spec, secured)?;
-            let path = if secured.is_some() {
-                "Fast DDS → Fast DDS, SROS2"
-            } else {
-                "Fast DDS → Fast DDS"
+        // Over UDP alone too: the baseline for ours → Fast DDS, which cannot share memory.
+        for (d, secured, udp) in [(5, None, false), (9, None, true), (8, Some(keys), false)] {
+            let (child, out) = fastdds_sub(domain + d, spec, secured, udp)?;
+            fastdds_publish(domain + d, spec, secured, udp)?;
+            let path = match (secured, udp) {
+                (Some(_), _) => "Fast DDS → Fast DDS, SROS2",
+                (None, true) => "Fast DDS → Fast DDS, UDPv4 only",
+                (None, false) => "Fast DDS → Fast DDS",
             };
             measured(path, fastdds_result(child, out, spec)?);
         }

@@ -8,6 +8,7 @@ use anyhow::{Context as _, Result};
 use clap::{Parser, Subcommand};
 
 mod bag;
+mod bag_read;
 mod dds;
 mod deform;
 mod graph;
@@ -56,6 +57,19 @@ enum Command {
         /// 512² rgb8 images per run.
         #[arg(long, default_value_t = 600)]
         frames: usize,
+    },
+    /// `a2v bag info` and `a2v bag play` on a bag of gigabytes: time and peak memory, beside
+    /// rosbags reading the same bag.
+    BagRead {
+        /// Folder for the bag (removed after).
+        #[arg(long, default_value = "out/bench")]
+        dir: PathBuf,
+        /// The bag's size.
+        #[arg(long, default_value_t = 2.0)]
+        gigabytes: f64,
+        /// Skip the rosbags comparison.
+        #[arg(long)]
+        no_rosbags: bool,
     },
     /// Sampling speed: one 60-frame motion (batch 1) and 3000 motions in one batch.
     Generate {
@@ -236,13 +250,23 @@ async fn run(cli: Cli) -> Result<()> {
                 seconds,
                 stagger: false,
             };
-            println!("{}", dds::DDS_HEADER);
+            println!("{}", dds::HEADER);
             let specs = [spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)];
             zenoh::zenoh(&std::env::current_dir()?, &specs).await
         }
         Command::Bag { dir, frames } => {
             std::fs::create_dir_all(&dir)?;
             print!("{}", bag::bag(&dir, frames)?);
+            Ok(())
+        }
+        Command::BagRead {
+            dir,
+            gigabytes,
+            no_rosbags,
+        } => {
+            std::fs::create_dir_all(&dir)?;
+            let python = (!no_rosbags).then(|| std::env::var("A2V_PYTHON").context("A2V_PYTHON is unset: run `source ~/.cache/action2video/env.sh`, or pass --no-rosbags")).transpose()?;
+            print!("{}", bag_read::bench(&dir, gigabytes, python.as_deref())?);
             Ok(())
         }
         Command::Generate { model, batch } => {

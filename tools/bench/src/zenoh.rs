@@ -190,6 +190,7 @@ pub async fn zenoh(repo: &Path, specs: &[StreamSpec]) -> Result<()> {
             received,
             seconds,
             latency_ns,
+            udp_drops: None,
         };
         let receiving = tokio::spawn(receive_ours(spec, limit));
         publish_ours(spec).await?;

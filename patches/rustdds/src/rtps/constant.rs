@@ -115,11 +115,12 @@ pub const DATAGRAM_HEADER_OVERHEAD: usize = 48;
 // each at 256 bytes).
 pub const FRAGMENT_SIZE: usize = 1344;
 
-// Bytes of requested fragments a writer resends to one reader per repair round (every
-// repair interval, 10 ms by default): half a stock Linux socket receive buffer
-// (net.core.rmem_default, 208 KiB), so that a repair burst does not itself overflow a reader
-// on its default settings.
-pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 96 * 1024;
+// Most bytes of requested fragments one repair round to one reader takes up. They go
+// through the participant's pacer as the first transmission does, so a repair burst is held
+// to what a stock Linux socket receive buffer (net.core.rmem_default, 208 KiB) takes, and a
+// round the pacer stops goes on as soon as the pacer lets it: repair keeps pace with the
+// pacer's rate rather than with this budget per repair interval (10 ms by default).
+pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 2 * PACING_BURST_BYTES;
 
 // Pacing of the first transmission of fragmented samples, per participant: at
 // most this many bytes at once (well under a stock Linux socket receive buffer,

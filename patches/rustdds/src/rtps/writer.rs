@@ -583,15 +583,19 @@ impl Writer {
           Some(rp) => rp.repair_frags_scheduled = false,
           None => return, // reader is gone
         }
-        if !self.repair_backlogged(reader_guid) {
-          self.handle_repair_frags_send(reader_guid);
-        }
+        let paced = if self.repair_backlogged(reader_guid) {
+          None
+        } else {
+          self.handle_repair_frags_send(reader_guid)
+        };
         if self
           .readers
           .get(&reader_guid)
           .is_some_and(RtpsReaderProxy::repair_frags_requested)
         {
-          self.schedule_repair_frags(reader_guid, self.repair_interval());
+          // The pacer held the rest back: go on as soon as it lets them go.
+          let after = paced.unwrap_or_else(|| self.repair_interval());
+          self.schedule_repair_frags(reader_guid, after);
         }
       } // SendRepairFrags
       TimedEvent::ResumePush => {
@@ -1456,27 +1460,28 @@ impl Writer {
     }
   }
 
-  fn handle_repair_frags_send(&mut self, to_reader: GUID) {
+  // The pacer's wait when it held some requested fragments back.
+  fn handle_repair_frags_send(&mut self, to_reader: GUID) -> Option<std::time::Duration> {
     if self.like_stateless {
       warn!(
         "Not sending repair frags in a stateless-like Writer, since it currently supports only \
          BestEffort behavior. topic={:?}",
         self.my_topic_name
       );
-      return;
+      return None;
     }
 
     // see similar function above
-    if let Some(mut reader_proxy) = self.readers.remove(&to_reader) {
-      self.handle_repair_frags_send_worker(&mut reader_proxy);
-      if let Some(rp) = self
-        .readers
-        .insert(reader_proxy.remote_reader_guid, reader_proxy)
-      {
-        // this is an internal logic error, or maybe out of memory
-        error!("Reader proxy was duplicated somehow??? (frags) {rp:?}");
-      }
+    let mut reader_proxy = self.readers.remove(&to_reader)?;
+    let paced = self.handle_repair_frags_send_worker(&mut reader_proxy);
+    if let Some(rp) = self
+      .readers
+      .insert(reader_proxy.remote_reader_guid, reader_proxy)
+    {
+      // this is an internal logic error, or maybe out of memory
+      error!("Reader proxy was duplicated somehow??? (frags) {rp:?}");
     }
+    paced
   }
 
   // One repair round for a reader: send its unsent changes, lowest first, until
@@ -1654,11 +1659,13 @@ impl Writer {
     }
   }
 
+  // Resends requested fragments through the participant's pacer, as the first
+  // transmission goes; the pacer's wait when it held the rest back.
   fn handle_repair_frags_send_worker(
     &mut self,
     reader_proxy: &mut RtpsReaderProxy, /* This is mutable proxy temporarily detached from the
                                          * set of reader proxies */
-  ) {
+  ) -> Option<std::time::Duration> {
     let reader_guid = reader_proxy.remote_reader_guid;
     let fragment_size = FRAGMENT_SIZE as u16;
 
@@ -1694,13 +1701,13 @@ impl Writer {
             "We were asked to send datafrags meant for the reader {single_reader_guid:?} to a \
              different reader {reader_guid:?}. Not gonna happen."
           );
-          return;
+          return None;
         }
       }
       let data_size = cache_change.data_value.payload_size();
       let Ok(sample_size) = u32::try_from(data_size) else {
         error!("handle_repair_frags_send_worker: data_size {data_size} does not fit in u32");
-        return;
+        return None;
       };
       let num_frags = sample_size.div_ceil(u32::from(fragment_size));
 
@@ -1737,9 +1744,13 @@ impl Writer {
         // they must actually reach the reader. Use the never-dropped `Control`
         // queue: dropping repair on WouldBlock livelocks under sustained send
         // congestion (reader re-NACKs, retransmit dropped again, forever).
+        let message = message_builder.add_header_and_build(self.my_guid.prefix);
+        if let Some(wait) = PACER.with(|p| p.borrow_mut().take(message.datagram_len())) {
+          return Some(wait);
+        }
         let _blocked = self.send_message_to_readers(
           DeliveryMode::Unicast,
-          message_builder.add_header_and_build(self.my_guid.prefix),
+          message,
           &mut std::iter::once(&*reader_proxy),
           TrafficClass::Control,
         );
@@ -1749,6 +1760,7 @@ impl Writer {
         start += k;
       }
     }
+    None
   } // fn
 
   /// Removes permanently cacheChanges from DDSCache.
@@ -2864,11 +2876,15 @@ mod tests {
       },
       discovery::discovery::Discovery,
       messages::submessages::{
-        elements::serialized_payload::SerializedPayload, submessages::AckNack,
+        elements::serialized_payload::SerializedPayload,
+        submessages::{AckNack, NackFrag},
       },
       polling::new_shared_timer,
       rtps::writer_send_buffer::Admission,
-      structure::{guid::EntityKind, sequence_number::SequenceNumberSet},
+      structure::{
+        guid::EntityKind,
+        sequence_number::{FragmentNumberSet, SequenceNumberSet},
+      },
       RepresentationIdentifier,
     };
 
@@ -3166,6 +3182,62 @@ mod tests {
       f.writer.udp_sender.flush_control(SocketId::Unicast);
       assert_eq!(f.repair_round(), 5);
       assert!(!f.reader_proxy().repair_mode);
+    }
+
+    // Repair goes through the participant's pacer as the first transmission
+    // does: a round sends what the bucket holds and says how soon the rest may
+    // go (before the repair interval), until every requested fragment is out.
+    #[test]
+    fn repair_frags_are_paced_and_go_on_when_the_pacer_lets_them() {
+      let full_bucket = || {
+        PACER.with(|p| {
+          *p.borrow_mut() = Pacer {
+            tokens: PACING_BURST_BYTES as f64,
+            last: Instant::now(),
+          }
+        })
+      };
+      let mut f = Fixture::user(1, 3_000_000, None);
+      let requested: BTreeSet<FragmentNumber> = (1..=256).map(FragmentNumber::new).collect();
+      let nack_frag = NackFrag {
+        reader_id: f.reader_guid.entity_id,
+        writer_id: f.writer.my_guid.entity_id,
+        writer_sn: SequenceNumber::new(1),
+        fragment_number_state: FragmentNumberSet::from_base_and_set(
+          FragmentNumber::new(1),
+          &requested,
+        ),
+        count: 1,
+      };
+      f.writer
+        .handle_ack_nack(f.reader_guid.prefix, &AckSubmessage::NackFrag(nack_frag));
+      let left = |f: &Fixture| f.reader_proxy().frags_requested_iterator().count();
+      assert_eq!(left(&f), 256);
+
+      full_bucket();
+      let wait = f
+        .writer
+        .handle_repair_frags_send(f.reader_guid)
+        .expect("the pacer held fragments back");
+      assert!(wait < REPAIR_INTERVAL_DEFAULT, "waits {wait:?}");
+      let sent = 256 - left(&f);
+      assert!(sent > 0, "the first round sent nothing");
+      assert!(
+        sent * FRAGMENT_SIZE <= 2 * PACING_BURST_BYTES,
+        "a round sent {sent} fragments, more than the bucket holds"
+      );
+
+      let mut rounds = 1;
+      loop {
+        full_bucket();
+        rounds += 1;
+        if f.writer.handle_repair_frags_send(f.reader_guid).is_none() {
+          break;
+        }
+        assert!(rounds < 10, "the repair does not finish");
+      }
+      assert_eq!(left(&f), 0);
+      assert!(!f.reader_proxy().repair_frags_requested());
     }
   }
 }
