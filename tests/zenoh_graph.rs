@@ -14,8 +14,8 @@ use std::time::Duration;
 
 use common::bags::*;
 use common::zenoh::{endpoint, over_zenoh, Router};
-use serde_json::json;
 use common::*;
+use serde_json::json;
 
 #[test]
 fn demo_graph_as_processes_over_zenoh_records_every_frame() {
@@ -184,7 +184,10 @@ fn ros2_param_over_zenoh_lists_describes_and_gets_and_is_told_why_a_set_is_refus
     let listed = call_recorder(port, "list_parameters", json!({"prefixes": [], "depth": 0}));
     let names = &listed["result"]["names"];
     for name in ["output", "compression", "compression_level"] {
-        assert!(names.as_array().unwrap().contains(&json!(name)), "{name} in {names}");
+        assert!(
+            names.as_array().unwrap().contains(&json!(name)),
+            "{name} in {names}"
+        );
     }
     let described = call_recorder(
         port,
@@ -193,13 +196,26 @@ fn ros2_param_over_zenoh_lists_describes_and_gets_and_is_told_why_a_set_is_refus
     );
     let (level, compression) = (&described["descriptors"][0], &described["descriptors"][1]);
     assert_eq!(level["type"], 2, "an integer");
-    assert!(level["description"].as_str().unwrap().starts_with("zstd's level"));
+    assert!(level["description"]
+        .as_str()
+        .unwrap()
+        .starts_with("zstd's level"));
     assert_eq!(level["integer_range"][0]["from_value"], -7);
     assert_eq!(level["integer_range"][0]["to_value"], 22);
     assert_eq!(level["read_only"], true);
-    assert_eq!(compression["additional_constraints"], "one of: none, zstd or lz4");
-    let got = call_recorder(port, "get_parameters", json!({"names": ["compression_level"]}));
-    assert_eq!(got["values"][0]["integer_value"], 5, "the value it started with");
+    assert_eq!(
+        compression["additional_constraints"],
+        "one of: none, zstd or lz4"
+    );
+    let got = call_recorder(
+        port,
+        "get_parameters",
+        json!({"names": ["compression_level"]}),
+    );
+    assert_eq!(
+        got["values"][0]["integer_value"], 5,
+        "the value it started with"
+    );
     let value = json!({
         "type": 2, "bool_value": false, "integer_value": 9, "double_value": 0.0,
         "string_value": "", "byte_array_value": [], "bool_array_value": [],
@@ -212,7 +228,10 @@ fn ros2_param_over_zenoh_lists_describes_and_gets_and_is_told_why_a_set_is_refus
     );
     assert_eq!(set["results"][0]["successful"], false);
     assert!(
-        set["results"][0]["reason"].as_str().unwrap().contains("read only"),
+        set["results"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("read only"),
         "{set}"
     );
     recorder.kill().unwrap();

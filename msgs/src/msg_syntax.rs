@@ -197,10 +197,14 @@ const SRV_FILES: &[(&str, &str)] = &[
 pub fn msg_text(type_name: &str) -> Option<&'static str> {
     let canonical = canonical_name(type_name)?;
     if let Some(service) = canonical.strip_suffix("_Request") {
-        return srv_text(service)?.split_once("\n---").map(|(request, _)| request);
+        return srv_text(service)?
+            .split_once("\n---")
+            .map(|(request, _)| request);
     }
     if let Some(service) = canonical.strip_suffix("_Response") {
-        return srv_text(service)?.split_once("\n---").map(|(_, response)| response);
+        return srv_text(service)?
+            .split_once("\n---")
+            .map(|(_, response)| response);
     }
     MSG_FILES
         .iter()

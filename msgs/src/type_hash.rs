@@ -82,7 +82,12 @@ fn fields_of(type_name: &str) -> Option<Vec<Field>> {
     if srv_text(type_name).is_some() {
         return Some(vec![
             nested("request_message", NESTED, 0, format!("{type_name}_Request")),
-            nested("response_message", NESTED, 0, format!("{type_name}_Response")),
+            nested(
+                "response_message",
+                NESTED,
+                0,
+                format!("{type_name}_Response"),
+            ),
             nested("event_message", NESTED, 0, format!("{type_name}_Event")),
         ]);
     }

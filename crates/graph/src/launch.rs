@@ -132,6 +132,7 @@ fn load_into(
     let here = |key: &str| format!("{}, line {}: {key}", path.display(), line_of(&text, key));
     let mut vars = given.clone();
     let dir = path.parent().unwrap_or(Path::new("."));
+    let mut declared = Vec::new();
     for (index, entry) in file.launch.into_iter().enumerate() {
         let entity = match (entry.arg, entry.node, entry.include) {
             (Some(a), None, None) => Entity::Arg(a),
@@ -144,6 +145,7 @@ fn load_into(
         };
         match entity {
             Entity::Arg(a) => {
+                declared.push(a.name.clone());
                 if !vars.contains_key(&a.name) {
                     let Some(default) = a.default else {
                         bail!(
@@ -249,6 +251,20 @@ fn load_into(
                 });
             }
         }
+    }
+    // ros2 launch takes any name:=value; a misspelt argument would leave its default in force.
+    let undeclared: Vec<&str> = given
+        .keys()
+        .filter(|k| !declared.contains(k))
+        .map(String::as_str)
+        .collect();
+    if !undeclared.is_empty() {
+        bail!(
+            "{} declares no argument {} (it declares: {})",
+            path.display(),
+            undeclared.join(", "),
+            declared.join(", ")
+        );
     }
     Ok(())
 }

@@ -128,11 +128,14 @@ pub(crate) fn serve(
         host.answer(fqn, "list_parameters", "ListParameters", move |r| {
             t1.list(r)
         })?,
-        host.answer(fqn, "get_parameters", "GetParameters", move |r: GetParametersRequest| {
-            GetParametersResponse {
+        host.answer(
+            fqn,
+            "get_parameters",
+            "GetParameters",
+            move |r: GetParametersRequest| GetParametersResponse {
                 values: r.names.iter().map(|n| t2.value(n)).collect(),
-            }
-        })?,
+            },
+        )?,
         host.answer(
             fqn,
             "get_parameter_types",
@@ -149,11 +152,14 @@ pub(crate) fn serve(
                 values: r.names.iter().map(|n| t4.describe(n)).collect(),
             },
         )?,
-        host.answer(fqn, "set_parameters", "SetParameters", move |r: SetParametersRequest| {
-            SetParametersResponse {
+        host.answer(
+            fqn,
+            "set_parameters",
+            "SetParameters",
+            move |r: SetParametersRequest| SetParametersResponse {
                 results: r.parameter.iter().map(|p| t5.refuse(p)).collect(),
-            }
-        })?,
+            },
+        )?,
         host.answer(
             fqn,
             "set_parameters_atomically",
@@ -208,8 +214,7 @@ where
     Resp: Message + 'static,
 {
     let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
-    let ros_name =
-        Name::parse(name).map_err(|e| anyhow::anyhow!("service name {name}: {e:?}"))?;
+    let ros_name = Name::parse(name).map_err(|e| anyhow::anyhow!("service name {name}: {e:?}"))?;
     node.create_server(
         ServiceMapping::Enhanced,
         &ros_name,
@@ -242,8 +247,8 @@ where
 /// (reliable, volatile, the newest 1000).
 fn zenoh_server(node: &a2v_zenoh::Node, name: &str, type_name: &str) -> Result<a2v_zenoh::Server> {
     let ros_type = format!("rcl_interfaces/srv/{type_name}");
-    let type_hash = a2v_msgs::type_hash(&ros_type)
-        .with_context(|| format!("no type hash for {ros_type}"))?;
+    let type_hash =
+        a2v_msgs::type_hash(&ros_type).with_context(|| format!("no type hash for {ros_type}"))?;
     node.server(a2v_zenoh::TopicInfo {
         name: name.to_owned(),
         dds_type: format!("rcl_interfaces::srv::dds_::{type_name}_"),

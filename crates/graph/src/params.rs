@@ -327,6 +327,18 @@ pub fn from_params_file(path: &Path, node_fqn: &str) -> Result<Vec<(String, Para
     };
     let base = node_fqn.rsplit('/').next().unwrap_or(node_fqn);
     let mut out = Vec::new();
+    let keys: Vec<&str> = sections
+        .keys()
+        .map(|k| k.as_str().unwrap_or_default())
+        .collect();
+    // rclcpp passes over such a file in silence; it is most often a file for another node.
+    if !keys.iter().any(|k| node_pattern_matches(k, node_fqn, base)) {
+        bail!(
+            "params file {} has parameters for {}, none for {node_fqn}",
+            path.display(),
+            keys.join(", ")
+        );
+    }
     for (key, section) in sections {
         let key = key.as_str().unwrap_or_default();
         if !node_pattern_matches(key, node_fqn, base) {
@@ -482,6 +494,12 @@ mod tests {
         assert!(
             format!("{:#}", from_params_file(&path, "/gen").unwrap_err())
                 .contains("no 'ros__parameters'")
+        );
+        std::fs::write(&path, "renderer:\n  ros__parameters:\n    width: 3\n").unwrap();
+        let wrong = format!("{:#}", from_params_file(&path, "/gen").unwrap_err());
+        assert!(
+            wrong.contains("parameters for renderer, none for /gen"),
+            "{wrong}"
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }

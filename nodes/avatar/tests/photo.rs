@@ -404,3 +404,80 @@ fn the_fit_takes_the_pose_from_the_photo() {
     let (_, f) = fitted("bus.jpg");
     assert!(f.iou > 0.8, "bus.jpg: silhouette IoU {:.3}", f.iou);
 }
+
+/// A PNG of only its header: a `w`×`h` photo whose pixels would not fit in memory.
+fn png_header(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &b in bytes {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = (crc >> 1) ^ (0xedb8_8320 & (crc & 1).wrapping_neg());
+            }
+        }
+        !crc
+    }
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    for (kind, data) in [
+        (
+            &b"IHDR"[..],
+            [&w.to_be_bytes()[..], &h.to_be_bytes(), &[8, 2, 0, 0, 0]].concat(),
+        ),
+        // Enough for a decoder to reach the pixels and stop: they are not there.
+        (b"IDAT", vec![]),
+        (b"IEND", vec![]),
+    ] {
+        let body = [kind, &data].concat();
+        png.extend((data.len() as u32).to_be_bytes());
+        png.extend(&body);
+        png.extend(crc32(&body).to_be_bytes());
+    }
+    png
+}
+
+#[test]
+fn grey_16_bit_and_transparent_photos_are_taken_and_huge_or_empty_ones_refused_unread() {
+    let dir = std::env::temp_dir().join(format!("a2v-photo-formats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let load = |name: &str| {
+        Photo::load(&dir.join(name), None)
+            .err()
+            .map(|e| format!("{e:#}"))
+            .unwrap_or_default()
+    };
+    let whole = image::DynamicImage::ImageRgb8(common::sample("basketball1.png"));
+    whole.to_luma8().save(dir.join("grey.png")).unwrap();
+    whole.to_rgb16().save(dir.join("deep.png")).unwrap();
+    assert_eq!(load("grey.png"), "");
+    assert_eq!(load("deep.png"), "");
+    // Transparency is the mask: the person is the opaque part, whatever MediaPipe would say.
+    let (_, image, _) =
+        rendered(&Template::load(&assets_dir().unwrap(), Resolution::Reduced3).unwrap());
+    let mut cutout = image::DynamicImage::ImageRgb8(image.clone()).to_rgba8();
+    for p in cutout.pixels_mut() {
+        if p.0[..3] == synthetic::BACKDROP {
+            p.0[3] = 0;
+        }
+    }
+    cutout.save(dir.join("cutout.png")).unwrap();
+    let photo = Photo::load(&dir.join("cutout.png"), None).unwrap();
+    let opaque = cutout.pixels().filter(|p| p.0[3] > 127).count();
+    let masked = photo.mask.iter().filter(|&&m| m).count();
+    assert!(
+        masked.abs_diff(opaque) * 20 < opaque,
+        "mask {masked} px, opaque {opaque} px"
+    );
+    // 20000² rgb8 would take 1.2 GB: the header alone refuses it.
+    std::fs::write(dir.join("huge.png"), png_header(20_000, 20_000)).unwrap();
+    let why = load("huge.png");
+    assert!(why.contains("20000×20000: too large"), "{why}");
+    std::fs::write(dir.join("empty.png"), png_header(0, 0)).unwrap();
+    let why = load("empty.png");
+    assert!(
+        why.contains("empty.png") && (why.contains("too small") || why.contains("cannot decode")),
+        "{why}"
+    );
+    std::fs::write(dir.join("nothing.png"), b"").unwrap();
+    assert!(load("nothing.png").contains("cannot decode"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

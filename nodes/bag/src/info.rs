@@ -7,7 +7,8 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use crate::reader::{bag_files, contents};
+use crate::metadata::BagMetadata;
+use crate::reader::{bag_files, contents, missing_files};
 
 pub fn info(bag: &Path) -> Result<String> {
     let files = bag_files(bag)?;
@@ -44,6 +45,21 @@ pub fn info(bag: &Path) -> Result<String> {
     }
     if count == 0 {
         start = 0;
+    }
+    for path in missing_files(bag) {
+        warnings.push(format!(
+            "{} is listed in metadata.yaml but missing: its messages are not here",
+            path.display()
+        ));
+    }
+    if let Ok(meta) = BagMetadata::read(bag) {
+        if meta.message_count != count {
+            warnings.push(format!(
+                "metadata.yaml says {} messages but the files hold {count}; `a2v bag reindex` \
+                 rewrites it",
+                meta.message_count
+            ));
+        }
     }
     topics.sort();
     let names: Vec<String> = files

@@ -13,7 +13,7 @@ use rustdds::{QosPolicies, TopicKind};
 
 use crate::metadata::BagMetadata;
 use crate::raw::{RawAdapter, RawCdr};
-use crate::reader::{bag_files, contents, Merged};
+use crate::reader::{bag_files, contents, missing_files, Merged};
 
 #[derive(Clone, Debug)]
 pub struct PlayOptions {
@@ -45,6 +45,14 @@ pub async fn play(
     let mut topics = HashMap::new();
     let mut count = 0;
     let mut cut_off = BTreeSet::new();
+    let mut reported_damage = false;
+    let mut in_bag = BTreeSet::new();
+    for path in missing_files(&options.bag) {
+        log(format!(
+            "{} is listed in metadata.yaml but missing; playing the other files",
+            path.display()
+        ));
+    }
     for path in &files {
         let file = contents(path)?;
         if let Some(why) = &file.truncated {
@@ -57,10 +65,22 @@ pub async fn play(
         }
         for t in file.topics {
             let n = file.counts.get(&t.name).copied().unwrap_or(0);
+            in_bag.insert(t.name.clone());
             if is_wanted(&t.name) && n > 0 {
                 count += n;
                 topics.entry(t.name.clone()).or_insert(t);
             }
+        }
+    }
+    if let Some(wanted) = &wanted {
+        let absent: Vec<&str> = wanted.difference(&in_bag).map(String::as_str).collect();
+        if !absent.is_empty() {
+            let known: Vec<&str> = in_bag.iter().map(String::as_str).collect();
+            anyhow::bail!(
+                "the bag has no topic {} (it has {})",
+                absent.join(", "),
+                known.join(", ")
+            );
         }
     }
     // metadata.yaml may carry the QoS where the MCAP channel metadata does not.
@@ -133,8 +153,17 @@ pub async fn play(
         }
         for (path, why) in messages.truncated() {
             if cut_off.insert(path.to_owned()) {
-                log(format!("{} is damaged ({why}); played what came before", path.display()));
+                log(format!(
+                    "{} is damaged ({why}); played what came before",
+                    path.display()
+                ));
             }
+        }
+        if !reported_damage {
+            for (path, why) in messages.damaged() {
+                log(format!("{}: {why}", path.display()));
+            }
+            reported_damage = true;
         }
         if !options.looped || shutdown.is_triggered() {
             break;

@@ -77,6 +77,15 @@ pub fn bag_files(path: &Path) -> Result<Vec<PathBuf>> {
     Ok(found)
 }
 
+/// The files metadata.yaml lists that are not in the bag's folder.
+pub fn missing_files(bag: &Path) -> Vec<PathBuf> {
+    let Ok(meta) = BagMetadata::read(bag) else {
+        return Vec::new();
+    };
+    let listed = meta.relative_file_paths.iter().map(|p| bag.join(p));
+    listed.filter(|p| !p.exists()).collect()
+}
+
 /// The file's summary section, if it has a complete one.
 fn summary(file: &File, path: &Path) -> Result<Option<mcap::Summary>> {
     // SAFETY: the map is read-only and lives only for this function; a bag being appended to
@@ -142,11 +151,8 @@ pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMe
     let Some(summary) = indexed else {
         return Ok(FileMessages::linear(file, topics));
     };
-    let mut options = IndexedReaderOptions::new();
-    if let Some(topics) = topics {
-        options = options.include_topics(topics.iter().cloned());
-    }
-    let reader = IndexedReader::new_with_options(&summary, options)
+    let topics = topics.cloned();
+    let reader = indexed_reader(&summary, &topics)
         .with_context(|| format!("cannot index {}", path.display()))?;
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|c| c.id);
@@ -156,11 +162,50 @@ pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMe
             file,
             reader: Box::new(reader),
             summary: Box::new(summary),
+            topics,
             buffer: Vec::new(),
+            given: (0, 0),
+            pass_over: (0, 0),
         },
         wanted: None,
         truncated: None,
+        damaged: Vec::new(),
     })
+}
+
+fn indexed_reader(
+    summary: &mcap::Summary,
+    topics: &Option<BTreeSet<String>>,
+) -> mcap::McapResult<IndexedReader> {
+    let mut options = IndexedReaderOptions::new();
+    if let Some(topics) = topics {
+        options = options.include_topics(topics.iter().cloned());
+    }
+    IndexedReader::new_with_options(summary, options)
+}
+
+/// Why the chunk whose data `data` is fails its CRC, if it does. Only uncompressed chunks (the
+/// recorder's default, as rosbag2's) are checked: the CRC is of the decompressed records.
+fn bad_crc(
+    file: &File,
+    chunk: &mcap::records::ChunkIndex,
+    data: &[u8],
+) -> std::io::Result<Option<String>> {
+    if !chunk.compression.is_empty() {
+        return Ok(None);
+    }
+    // opcode, record length, start and end times, uncompressed size: then the CRC.
+    let mut crc = [0; 4];
+    file.read_exact_at(&mut crc, chunk.chunk_start_offset + 1 + 8 + 8 + 8 + 8)?;
+    let saved = u32::from_le_bytes(crc);
+    let computed = crc32fast::hash(data);
+    Ok((saved != 0 && saved != computed).then(|| {
+        format!(
+            "the chunk at byte {} (log times {}..={} ns) fails its CRC ({computed:08x}, saved \
+             {saved:08x}): its messages are skipped",
+            chunk.chunk_start_offset, chunk.message_start_time, chunk.message_end_time
+        )
+    }))
 }
 
 /// Every complete message of one file, in memory: for tests and small files only.
@@ -169,13 +214,23 @@ pub fn read_all(path: &Path) -> Result<Vec<StoredMessage>> {
 }
 
 fn open(path: &Path) -> Result<File> {
-    File::open(path).with_context(|| format!("cannot open {}", path.display()))
+    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut magic = [0; 8];
+    if file.read_exact_at(&mut magic, 0).is_err() || magic != mcap::MAGIC {
+        bail!(
+            "{} is not an MCAP file: it does not begin with MCAP's magic bytes",
+            path.display()
+        );
+    }
+    Ok(file)
 }
 
 /// An iterator over one file's messages; once it ends, `truncated` says why if it ended early.
 pub struct FileMessages {
     /// The file's topics: all of them from an index, those seen so far otherwise.
     pub topics: Vec<TopicMetadata>,
+    /// The damaged chunks passed over, with why.
+    pub damaged: Vec<String>,
     pub truncated: Option<String>,
     source: Source,
     /// Topics to keep, where the source cannot leave the others unread.
@@ -187,7 +242,13 @@ enum Source {
         file: File,
         reader: Box<IndexedReader>,
         summary: Box<mcap::Summary>,
+        topics: Option<BTreeSet<String>>,
         buffer: Vec<u8>,
+        /// The log time of the last message given, and how many were given at that time.
+        given: (u64, usize),
+        /// After a damaged chunk the reader starts again without it: the messages it gives
+        /// again, up to `given` as it was then, are passed over.
+        pass_over: (u64, usize),
     },
     Linear(Box<mcap::io::MessageReader<BufReader<File>>>),
 }
@@ -195,13 +256,16 @@ enum Source {
 impl FileMessages {
     fn linear(file: File, topics: Option<&BTreeSet<String>>) -> FileMessages {
         // Ends at the data end record: the summary after it repeats what was read.
-        let options = LinearReaderOptions::default().with_skip_end_magic(true);
+        let options = LinearReaderOptions::default()
+            .with_skip_end_magic(true)
+            .with_prevalidate_chunk_crcs(true);
         let reader = mcap::io::MessageReader::new_with_options(BufReader::new(file), options);
         FileMessages {
             topics: Vec::new(),
             truncated: None,
             source: Source::Linear(Box::new(reader)),
             wanted: topics.cloned(),
+            damaged: Vec::new(),
         }
     }
 
@@ -234,7 +298,10 @@ impl FileMessages {
                 file,
                 reader,
                 summary,
+                topics,
                 buffer,
+                given,
+                pass_over,
             } => loop {
                 match reader.next_event().transpose()? {
                     None => return Ok(None),
@@ -245,16 +312,37 @@ impl FileMessages {
                         }
                         buffer.resize(length, 0);
                         file.read_exact_at(buffer, offset)?;
-                        reader.insert_chunk_record_data(offset, buffer)?;
+                        let chunk = summary
+                            .chunk_indexes
+                            .iter()
+                            .position(|c| c.compressed_data_offset().ok() == Some(offset))
+                            .ok_or(mcap::McapError::BadIndex)?;
+                        match bad_crc(file, &summary.chunk_indexes[chunk], buffer)? {
+                            None => reader.insert_chunk_record_data(offset, buffer)?,
+                            Some(why) => {
+                                self.damaged.push(why);
+                                summary.chunk_indexes.remove(chunk);
+                                **reader = indexed_reader(summary, topics)?;
+                                *pass_over = *given;
+                            }
+                        }
                     }
                     Some(IndexedReadEvent::Message { header, data }) => {
-                        let channel = summary
-                            .channels
-                            .get(&header.channel_id)
-                            .ok_or(mcap::McapError::UnknownChannel(
-                                header.sequence,
-                                header.channel_id,
-                            ))?;
+                        let at = (
+                            header.log_time,
+                            if header.log_time == given.0 {
+                                given.1 + 1
+                            } else {
+                                1
+                            },
+                        );
+                        *given = at;
+                        if at <= *pass_over {
+                            continue;
+                        }
+                        let channel = summary.channels.get(&header.channel_id).ok_or(
+                            mcap::McapError::UnknownChannel(header.sequence, header.channel_id),
+                        )?;
                         return Ok(Some(StoredMessage {
                             topic: channel.topic.clone(),
                             type_name: schema_name(channel),
@@ -308,6 +396,13 @@ impl Merged {
         self.files
             .iter()
             .filter_map(|(p, f)| Some((p.as_path(), f.truncated.as_deref()?)))
+    }
+
+    /// Each damaged chunk passed over, with its file.
+    pub fn damaged(&self) -> impl Iterator<Item = (&Path, &str)> {
+        self.files
+            .iter()
+            .flat_map(|(p, f)| f.damaged.iter().map(|why| (p.as_path(), why.as_str())))
     }
 }
 
@@ -394,7 +489,10 @@ mod tests {
             .iter()
             .filter(|c| c.message_start_time >= 10_000_000)
             .collect();
-        assert!(b_chunks.len() >= 10, "each /b message is a chunk of its own");
+        assert!(
+            b_chunks.len() >= 10,
+            "each /b message is a chunk of its own"
+        );
         for chunk in b_chunks {
             let start = chunk.compressed_data_offset().unwrap() as usize;
             bytes[start..start + chunk.compressed_size as usize].fill(0xff);
@@ -406,10 +504,45 @@ mod tests {
         let times: Vec<u64> = a.by_ref().map(|m| m.log_time / 1_000_000).collect();
         assert_eq!(times, (0..10).collect::<Vec<_>>());
         assert_eq!(a.truncated, None, "no chunk of /b was read");
-        // The damage is there to be found by a reader of every topic.
+        // The damage is there to be found by a reader of every topic, and passed over.
         let mut all = messages(&path, None).unwrap();
         assert_eq!(all.by_ref().count(), 10);
-        assert!(all.truncated.is_some());
+        assert_eq!(all.truncated, None);
+        assert_eq!(all.damaged.len(), 10, "{:?}", all.damaged);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_chunk_that_fails_its_crc_is_skipped_and_named_and_the_rest_read() {
+        let dir = std::env::temp_dir().join(format!("a2v-reader-crc-{}", std::process::id()));
+        let path = two_topics(&dir);
+        let summary = summary(&open(&path).unwrap(), &path).unwrap().unwrap();
+        let bad = summary
+            .chunk_indexes
+            .iter()
+            .find(|c| c.message_start_time == 4_000_000)
+            .unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        // One flipped bit in the message's payload: every record still parses.
+        let at = (bad.compressed_data_offset().unwrap() + bad.compressed_size - 100) as usize;
+        bytes[at] ^= 0x10;
+        std::fs::write(&path, bytes).unwrap();
+
+        let mut read = messages(&path, None).unwrap();
+        let times: Vec<u64> = read.by_ref().map(|m| m.log_time / 1_000_000).collect();
+        let expected: Vec<u64> = (0..20).filter(|&t| t != 4).collect();
+        assert_eq!(times, expected);
+        assert_eq!(read.truncated, None);
+        assert_eq!(read.damaged.len(), 1, "{:?}", read.damaged);
+        assert!(
+            read.damaged[0].contains("fails its CRC") && read.damaged[0].contains("4000000"),
+            "{}",
+            read.damaged[0]
+        );
+        // Read in file order, without the index, the damage ends the file there, said so.
+        let mut linear = FileMessages::linear(open(&path).unwrap(), None);
+        assert_eq!(linear.by_ref().count(), 4);
+        assert!(linear.truncated.unwrap().to_lowercase().contains("crc"));
         std::fs::remove_dir_all(dir).unwrap();
     }
 
@@ -443,7 +576,9 @@ mod tests {
                 log_time: t,
                 publish_time: t,
             };
-            writer.write_to_known_channel(&header, &[0, 1, 0, 0]).unwrap();
+            writer
+                .write_to_known_channel(&header, &[0, 1, 0, 0])
+                .unwrap();
         }
         writer.finish().unwrap();
         drop(writer);
@@ -458,7 +593,11 @@ mod tests {
         assert_eq!(times.len() as u64, 20 + cut.message_count);
         assert!(times.windows(2).all(|w| w[0] <= w[1]), "{times:?}");
         assert_eq!(merged.truncated().count(), 1);
-        assert_eq!(std::fs::read(&path).unwrap(), whole, "reading changes nothing");
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            whole,
+            "reading changes nothing"
+        );
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

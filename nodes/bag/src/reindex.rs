@@ -7,8 +7,8 @@ use std::path::Path;
 
 use anyhow::{Context as _, Result};
 
-use crate::metadata::{BagMetadata, FileInfo, Nanoseconds, StartingTime, TopicWithCount};
 use crate::metadata::TopicMetadata;
+use crate::metadata::{BagMetadata, FileInfo, Nanoseconds, StartingTime, TopicWithCount};
 use crate::reader::{bag_files, contents, messages};
 use crate::writer::{add_channel, summarize, write_options, BagOptions};
 

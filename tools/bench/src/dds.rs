@@ -501,7 +501,8 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<O
         }
 
         let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit, None));
-        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None, false)).await??;
+        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None, false))
+            .await??;
         measured("Fast DDS → ours", sub.await??);
 
         // Over UDP alone too: the baseline for ours → Fast DDS, which cannot share memory.

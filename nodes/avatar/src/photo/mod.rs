@@ -40,18 +40,22 @@ impl Photo {
     /// Decodes `path` and finds its person; the mask comes from `mask` (white = person), else
     /// the alpha channel when it has any transparency, else MediaPipe's.
     pub fn load(path: &Path, mask: Option<&Path>) -> Result<Self> {
-        let decoded = image::ImageReader::open(path)
-            .with_context(|| format!("cannot open {}", path.display()))?
-            .with_guessed_format()?
-            .decode()
-            .with_context(|| format!("cannot decode {} as an image", path.display()))?;
-        let (w, h) = (decoded.width(), decoded.height());
+        let reader = || {
+            image::ImageReader::open(path)
+                .with_context(|| format!("cannot open {}", path.display()))?
+                .with_guessed_format()
+                .with_context(|| format!("cannot read {}", path.display()))
+        };
+        let undecodable = || format!("cannot decode {} as an image", path.display());
+        // The header first: a photo too large is refused before its pixels take memory.
+        let (w, h) = reader()?.into_dimensions().with_context(undecodable)?;
         if w.max(h) > MAX_SIDE {
             bail!(
                 "{} is {w}×{h}: too large (at most {MAX_SIDE} pixels a side); scale it down",
                 path.display()
             );
         }
+        let decoded = reader()?.decode().with_context(undecodable)?;
         if w.max(h) < MIN_PERSON_PIXELS {
             bail!("{} is {w}×{h}: too small (the person must be at least {MIN_PERSON_PIXELS} pixels tall)", path.display());
         }

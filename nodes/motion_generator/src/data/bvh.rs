@@ -25,6 +25,24 @@ pub struct Bvh {
     frames: Vec<Vec<f64>>,
 }
 
+/// One of `joint`'s `n` channels.
+fn channel(token: Option<&str>, joint: &str, n: usize) -> Result<String> {
+    const CHANNELS: [&str; 6] = [
+        "Xposition",
+        "Yposition",
+        "Zposition",
+        "Xrotation",
+        "Yrotation",
+        "Zrotation",
+    ];
+    match token {
+        Some(t) if CHANNELS.contains(&t) => Ok(t.to_owned()),
+        other => {
+            bail!("joint {joint} declares {n} channels, but {other:?} is not one of {CHANNELS:?}")
+        }
+    }
+}
+
 impl Bvh {
     pub fn parse(text: &str) -> Result<Self> {
         let mut tokens = text.split_whitespace().peekable();
@@ -81,7 +99,7 @@ impl Bvh {
                     let j = *stack.last().context("CHANNELS outside a joint")?;
                     let n = number(tokens.next())? as usize;
                     joints[j].channels = (0..n)
-                        .map(|_| tokens.next().map(str::to_owned).context("missing channel"))
+                        .map(|_| channel(tokens.next(), &joints[j].name, n))
                         .collect::<Result<_>>()?;
                 }
                 "}" => {
@@ -103,11 +121,12 @@ impl Bvh {
                     .with_context(|| format!("bad motion value {t:?}"))
             })
             .collect::<Result<_>>()?;
-        if values.len() < count * width {
+        let needed = count.checked_mul(width);
+        if needed.is_none_or(|needed| values.len() < needed) {
             bail!(
                 "MOTION holds {} values, {count} frames of {width} channels need {}",
                 values.len(),
-                count * width
+                needed.map_or_else(|| "more".to_owned(), |n| n.to_string())
             );
         }
         let frames = values
@@ -237,6 +256,9 @@ fn cmu_bvh_name(joint: &str) -> String {
 pub fn cmu_clip(bvh: &Bvh, units_per_metre: f64, fps: f64) -> Result<Vec<Vec<Vector3<f64>>>> {
     let skeleton = Skeleton::cmu_mocap();
     let names: Vec<String> = skeleton.joints.iter().map(|j| cmu_bvh_name(j)).collect();
+    if bvh.frame_count() == 0 {
+        bail!("the BVH has no frames");
+    }
     let first = bvh.positions(0);
     if let Some(missing) = names.iter().find(|n| !first.contains_key(*n)) {
         bail!("the BVH has no joint {missing} of the CMU skeleton");
@@ -416,6 +438,27 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn files_with_missing_channels_frames_or_values_are_refused_by_name() {
+        let skeleton = Skeleton::humanact12();
+        let clip = crate::data::synthetic::one(crate::data::synthetic::DEFAULT_SEED, 11, 3);
+        let good = write(&skeleton, &clip.frames, 20.0);
+        let refusal = |text: &str| format!("{:#}", Bvh::parse(text).unwrap_err());
+        // A joint that declares six channels and names two: the next token is no channel.
+        let missing = good.replacen("Zposition Zrotation", "", 1);
+        let why = refusal(&missing);
+        assert!(why.contains("declares 6 channels"), "{why}");
+        let zero = good.replacen(&format!("Frames: {}", clip.frames.len()), "Frames: 0", 1);
+        let bvh = Bvh::parse(&zero).unwrap();
+        let why = format!("{:#}", cmu_clip(&bvh, 100.0, 20.0).unwrap_err());
+        assert!(why.contains("no frames"), "{why}");
+        let huge = good.replacen(&format!("Frames: {}", clip.frames.len()), "Frames: 1e30", 1);
+        assert!(refusal(&huge).contains("need more"), "{}", refusal(&huge));
+        let cut = &good[..good[..good.len() - 200].rfind(' ').unwrap()];
+        assert!(refusal(cut).contains("need"), "{}", refusal(cut));
+        assert!(refusal("").contains("expected HIERARCHY"));
     }
 
     #[test]

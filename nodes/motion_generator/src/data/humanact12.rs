@@ -71,6 +71,15 @@ pub fn read_frames(path: &Path) -> Result<Motion> {
             array.shape
         );
     }
+    if let Some(i) = array.data.iter().position(|v| !v.is_finite()) {
+        bail!(
+            "{}: frame {} joint {} is {}, not a position",
+            path.display(),
+            i / 72,
+            i % 72 / 3,
+            array.data[i]
+        );
+    }
     let origin = Vector3::new(array.data[0], array.data[1], array.data[2]);
     Ok(array
         .data

@@ -60,15 +60,15 @@ pub fn parse(bytes: &[u8]) -> Result<Array> {
         .filter(|s| !s.is_empty())
         .map(|s| s.parse().with_context(|| format!("bad dimension {s:?}")))
         .collect::<Result<_>>()?;
-    let count: usize = shape.iter().product();
     let body = &bytes[start + header_len..];
-    if body.len() < count * width {
+    let count = shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
+    let Some(count) = count.filter(|n| n.checked_mul(width).is_some_and(|b| b <= body.len()))
+    else {
         bail!(
-            "holds {} bytes of data, shape {shape:?} needs {}",
-            body.len(),
-            count * width
+            "holds {} bytes of data, too few for shape {shape:?} of {descr}",
+            body.len()
         );
-    }
+    };
     let data = match width {
         2 => body
             .chunks_exact(2)
@@ -196,6 +196,6 @@ mod tests {
         assert!(parse(&bytes[..bytes.len() - 8])
             .unwrap_err()
             .to_string()
-            .contains("needs"));
+            .contains("too few for shape"));
     }
 }

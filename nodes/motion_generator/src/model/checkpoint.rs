@@ -76,8 +76,13 @@ impl Trained {
 pub fn load(path: &Path) -> Result<Trained> {
     let dir = if path.is_dir() {
         path.to_owned()
-    } else {
+    } else if path.is_file() {
         path.parent().unwrap_or(Path::new(".")).to_owned()
+    } else {
+        anyhow::bail!(
+            "{} is neither a checkpoint folder of `a2v train` nor its model.safetensors",
+            path.display()
+        );
     };
     let meta = std::fs::read_to_string(dir.join("train.json"))
         .with_context(|| format!("no train.json in {}", dir.display()))?;
@@ -88,7 +93,8 @@ pub fn load(path: &Path) -> Result<Trained> {
 }
 
 pub(crate) fn from_bytes(meta: &str, weights: &[u8]) -> Result<Trained> {
-    let meta: CheckpointMeta = serde_json::from_str(meta)?;
+    let meta: CheckpointMeta =
+        serde_json::from_str(meta).context("train.json is not a checkpoint's")?;
     let variant = Variant::parse(&meta.options.variant)?;
     let vs = nn::VarStore::new(Device::Cpu);
     let mut model = Action2Motion::new(
@@ -101,7 +107,13 @@ pub(crate) fn from_bytes(meta: &str, weights: &[u8]) -> Result<Trained> {
         meta.temperature
     );
     model.temperature = meta.temperature;
-    fill_from_safetensors(&vs, weights)?;
+    fill_from_safetensors(&vs, weights).with_context(|| {
+        format!(
+            "model.safetensors is not train.json's {} model of {} actions",
+            meta.options.variant,
+            meta.options.actions().count()
+        )
+    })?;
     Ok(Trained { model, vs, meta })
 }
 
@@ -120,13 +132,15 @@ fn fill_from_safetensors(vs: &nn::VarStore, bytes: &[u8]) -> Result<()> {
             .context("safetensors file too short")?
             .try_into()?,
     ) as usize;
-    let header = bytes
-        .get(8..8 + header_len)
+    let data_start = header_len
+        .checked_add(8)
+        .filter(|&end| end <= bytes.len())
         .context("safetensors header cut off")?;
+    let header = &bytes[8..data_start];
     let mut entries: std::collections::HashMap<String, serde_json::Value> =
         serde_json::from_slice(header)?;
     entries.remove("__metadata__");
-    let data = &bytes[8 + header_len..];
+    let data = &bytes[data_start..];
     let _guard = tch::no_grad_guard();
     for (name, mut var) in vs.variables() {
         let entry: Entry = serde_json::from_value(
@@ -148,6 +162,14 @@ fn fill_from_safetensors(vs: &nn::VarStore, bytes: &[u8]) -> Result<()> {
         let raw = data
             .get(entry.data_offsets[0]..entry.data_offsets[1])
             .with_context(|| format!("tensor {name} lies outside the file"))?;
+        let values: i64 = entry.shape.iter().product();
+        anyhow::ensure!(
+            raw.len() as i64 == values * 4,
+            "tensor {name} holds {} bytes, its shape {:?} {}",
+            raw.len(),
+            entry.shape,
+            values * 4
+        );
         var.copy_(&Tensor::from_data_size(raw, &entry.shape, Kind::Float));
     }
     Ok(())
