@@ -355,7 +355,22 @@ fn cases() -> Vec<Case> {
 fn every_type_round_trips_through_rosbags_byte_for_byte() {
     let cases = cases();
     let types: std::collections::BTreeSet<_> = cases.iter().map(|c| c.type_name).collect();
-    let known: std::collections::BTreeSet<_> = a2v_msgs::msg_syntax::known_types().collect();
+    // The parameter services' messages are defined here for their type hashes only: their CDR
+    // is ros2-client's, which tests/zenoh_graph.rs checks against a real rmw_zenoh peer.
+    let service_only = [
+        "rcl_interfaces/msg/FloatingPointRange",
+        "rcl_interfaces/msg/IntegerRange",
+        "rcl_interfaces/msg/ListParametersResult",
+        "rcl_interfaces/msg/Parameter",
+        "rcl_interfaces/msg/ParameterDescriptor",
+        "rcl_interfaces/msg/ParameterType",
+        "rcl_interfaces/msg/ParameterValue",
+        "rcl_interfaces/msg/SetParametersResult",
+        "service_msgs/msg/ServiceEventInfo",
+    ];
+    let known: std::collections::BTreeSet<_> = a2v_msgs::msg_syntax::known_types()
+        .filter(|t| !service_only.contains(t))
+        .collect();
     assert_eq!(
         types, known,
         "every message type the crate defines needs a case here"
