@@ -537,3 +537,36 @@ fn playing_a_topic_the_bag_lacks_is_named_with_those_it_has() {
         &["/jiont_states", "/joint_states"],
     );
 }
+
+#[test]
+fn a_missing_split_file_and_a_metadata_yaml_that_lies_are_said_and_the_rest_read() {
+    let dir = scratch("lying-bag");
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("bags/demo_walk");
+    std::fs::copy(shipped.join("bag_0.mcap"), bag.join("bag_0.mcap")).unwrap();
+    let meta = std::fs::read_to_string(shipped.join("metadata.yaml")).unwrap();
+    let meta = meta
+        .replacen("  message_count: 354", "  message_count: 999", 1)
+        .replacen(
+            "  relative_file_paths:\n  - bag_0.mcap\n",
+            "  relative_file_paths:\n  - bag_0.mcap\n  - bag_1.mcap\n",
+            1,
+        );
+    std::fs::write(bag.join("metadata.yaml"), meta).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_a2v"))
+        .args(["bag", "info", &bag.to_string_lossy()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let info = String::from_utf8_lossy(&out.stdout);
+    assert!(info.contains("Messages:          354"), "{info}");
+    assert!(
+        info.contains("bag_1.mcap is listed in metadata.yaml but missing"),
+        "{info}"
+    );
+    assert!(
+        info.contains("metadata.yaml says 999 messages but the files hold 354"),
+        "{info}"
+    );
+}

@@ -35,6 +35,12 @@ pub fn bench(dir: &Path, gigabytes: f64, python: Option<&str>) -> Result<String>
     };
     let info = ["bag", "info", bag_arg].map(String::from).to_vec();
     let mut runs = vec![
+        // libtorch's libraries, loaded at start, are most of any a2v process's memory.
+        (
+            "`a2v --version` (the binary's floor)",
+            a2v.clone(),
+            vec!["--version".to_owned()],
+        ),
         ("`a2v bag info`", a2v.clone(), info),
         (
             "`a2v bag play --topics /joint_states`",
