@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::io::BufReader;
 use std::os::unix::fs::FileExt as _;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
@@ -15,6 +16,10 @@ use mcap::sans_io::LinearReaderOptions;
 
 use crate::metadata::{BagMetadata, TopicMetadata, METADATA_FILE};
 use crate::qos::QosYaml;
+
+/// mcap 0.26 panics on some malformed records (a record longer than what is left of its
+/// chunk underflows a subtraction): the reader is stopped there, as at any other damage.
+const MALFORMED: &str = "a malformed record (the MCAP reader gave up on it)";
 
 /// One message as stored: topic, type, times (ns since the epoch) and CDR bytes.
 #[derive(Clone, Debug, PartialEq)]
@@ -93,7 +98,8 @@ fn summary(file: &File, path: &Path) -> Result<Option<mcap::Summary>> {
     // the footer and the summary section are touched, so the map costs no memory for the data.
     let map = unsafe { memmap2::Mmap::map(file) }
         .with_context(|| format!("cannot map {}", path.display()))?;
-    Ok(mcap::Summary::read(&map).ok().flatten())
+    let read = catch_unwind(|| mcap::Summary::read(&map).ok().flatten());
+    Ok(read.ok().flatten())
 }
 
 /// What `path` holds: from its summary's statistics where it has them (without reading the
@@ -152,8 +158,9 @@ pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMe
         return Ok(FileMessages::linear(file, topics));
     };
     let topics = topics.cloned();
-    let reader = indexed_reader(&summary, &topics)
+    let mut reader = indexed_reader(&summary, &topics)
         .with_context(|| format!("cannot index {}", path.display()))?;
+    reader.record_length_limit = Some(record_length_limit(&file));
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|c| c.id);
     Ok(FileMessages {
@@ -171,6 +178,13 @@ pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMe
         truncated: None,
         damaged: Vec::new(),
     })
+}
+
+/// The longest record, or decompressed chunk, a reader of `file` takes: a length field that
+/// lies must not have it allocate what no bag holds.
+fn record_length_limit(file: &File) -> usize {
+    let len = file.metadata().map_or(0, |m| m.len()) as usize;
+    len.saturating_add(1 << 30)
 }
 
 fn indexed_reader(
@@ -258,7 +272,8 @@ impl FileMessages {
         // Ends at the data end record: the summary after it repeats what was read.
         let options = LinearReaderOptions::default()
             .with_skip_end_magic(true)
-            .with_prevalidate_chunk_crcs(true);
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(record_length_limit(&file));
         let reader = mcap::io::MessageReader::new_with_options(BufReader::new(file), options);
         FileMessages {
             topics: Vec::new(),
@@ -323,6 +338,7 @@ impl FileMessages {
                                 self.damaged.push(why);
                                 summary.chunk_indexes.remove(chunk);
                                 **reader = indexed_reader(summary, topics)?;
+                                reader.record_length_limit = Some(record_length_limit(file));
                                 *pass_over = *given;
                             }
                         }
@@ -364,10 +380,14 @@ impl Iterator for FileMessages {
         if self.truncated.is_some() {
             return None;
         }
-        match self.next_message() {
-            Ok(m) => m,
-            Err(e) => {
+        match catch_unwind(AssertUnwindSafe(|| self.next_message())) {
+            Ok(Ok(m)) => m,
+            Ok(Err(e)) => {
                 self.truncated = Some(e.to_string());
+                None
+            }
+            Err(_) => {
+                self.truncated = Some(MALFORMED.into());
                 None
             }
         }

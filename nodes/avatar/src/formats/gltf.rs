@@ -290,7 +290,9 @@ pub fn read(glb: &[u8]) -> Result<Avatar> {
             v.get("byteStride").is_none(),
             "interleaved buffer views are not read"
         );
-        bin.get(start..start + len)
+        start
+            .checked_add(len)
+            .and_then(|end| bin.get(start..end))
             .context("a bufferView runs past the binary chunk")
     };
     let accessor = |index: &Value, component: u32, width: usize| -> Result<Vec<u32>> {
@@ -300,13 +302,13 @@ pub fn read(glb: &[u8]) -> Result<Avatar> {
             "accessor {index}: component type {} where {component} was expected",
             a["componentType"]
         );
-        let count = a["count"].as_u64().context("accessor without count")? as usize * width;
+        let count = a["count"].as_u64().context("accessor without count")? as usize;
         let data = view(&a["bufferView"])?;
         let size = if component == UNSIGNED_SHORT { 2 } else { 4 };
-        ensure!(
-            data.len() >= count * size,
-            "accessor {index} runs past its buffer view"
-        );
+        let count = count
+            .checked_mul(width)
+            .filter(|c| c.checked_mul(size).is_some_and(|bytes| bytes <= data.len()))
+            .with_context(|| format!("accessor {index} runs past its buffer view"))?;
         Ok((0..count)
             .map(|k| {
                 if size == 2 {
@@ -347,7 +349,13 @@ pub fn read(glb: &[u8]) -> Result<Avatar> {
             && weights.len() == 4 * n,
         "the mesh's attributes disagree on the vertex count"
     );
+    // Seams split a body vertex into several rendered ones, never the other way round.
     let vertices = source.iter().map(|&s| s as usize + 1).max().unwrap_or(0);
+    ensure!(
+        vertices <= n,
+        "_SOURCE names body vertex {} of a mesh of {n} vertices",
+        vertices - 1
+    );
     ensure!(
         indices.len() % 3 == 0 && indices.iter().all(|&i| (i as usize) < n),
         "triangle indices beyond the {n} vertices"
