@@ -209,14 +209,13 @@ fn launch_files_params_files_and_ros_args_never_panic() {
         .map(|n| repo(&format!("launch_configs/{n}.launch.yaml")))
         .collect();
     let file = dir.join("f.launch.yaml");
-    // Includes resolve beside the file: the real ones are there to be found.
-    for n in ["motion_generators"] {
-        std::fs::write(
-            dir.join(format!("{n}.launch.yaml")),
-            repo(&format!("launch_configs/{n}.launch.yaml")),
-        )
-        .unwrap();
-    }
+    // skeletons includes motion_generators beside it: the real one is there to be found.
+    let included = "motion_generators.launch.yaml";
+    std::fs::write(
+        dir.join(included),
+        repo(&format!("launch_configs/{included}")),
+    )
+    .unwrap();
     fuzz("launch YAML", &launches, |b| {
         std::fs::write(&file, b).unwrap();
         a2v_graph::launch::load(&file, &BTreeMap::new()).is_ok()
