@@ -6,12 +6,28 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A folder of its own for the test `tag`, emptied.
-fn scratch(tag: &str) -> PathBuf {
+/// A folder of its own for the test `tag`, empty, removed when dropped.
+struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scratch(tag: &str) -> Scratch {
     let dir = std::env::temp_dir().join(format!("a2v-bad-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
 }
 
 fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> String {
@@ -74,6 +90,13 @@ fn npy(descr: &str, shape: &[usize], data: &[u8]) -> Vec<u8> {
 
 fn f32s(values: impl IntoIterator<Item = f32>) -> Vec<u8> {
     values.into_iter().flat_map(f32::to_le_bytes).collect()
+}
+
+/// `a2v launch` of a file `<tag>.launch.yaml` holding `text`.
+fn launch_refused(tag: &str, text: &str, names: &[&str]) {
+    let dir = scratch(tag);
+    let file = write(&dir, &format!("{tag}.launch.yaml"), text);
+    refused(&["launch", &file], names);
 }
 
 // CLI and launch.
@@ -146,24 +169,20 @@ fn a_missing_launch_file_is_named() {
 
 #[test]
 fn a_launch_file_that_is_not_yaml_is_named_with_its_line() {
-    let dir = scratch("launch-syntax");
-    let file = write(
-        &dir,
-        "bad.launch.yaml",
+    launch_refused(
+        "syntax",
         "launch:\n- node:\n    pkg: a2v\n    exec: [recorder\n",
+        &["syntax.launch.yaml", "line"],
     );
-    refused(&["launch", &file], &["bad.launch.yaml", "line"]);
 }
 
 #[test]
 fn an_unknown_key_in_a_launch_file_is_named_with_its_line() {
-    let dir = scratch("launch-key");
-    let file = write(
-        &dir,
-        "key.launch.yaml",
+    launch_refused(
+        "key",
         "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n    paramz: []\n",
+        &["key.launch.yaml", "paramz", "line 5"],
     );
-    refused(&["launch", &file], &["key.launch.yaml", "paramz", "line 5"]);
 }
 
 #[test]
@@ -184,35 +203,29 @@ fn a_launch_file_that_includes_itself_is_refused() {
 
 #[test]
 fn a_launch_file_including_a_missing_one_names_it() {
-    let dir = scratch("launch-include");
-    let a = write(
-        &dir,
-        "a.launch.yaml",
+    launch_refused(
+        "include",
         "launch:\n- include:\n    file: gone.launch.yaml\n",
+        &["gone.launch.yaml"],
     );
-    refused(&["launch", &a], &["gone.launch.yaml"]);
 }
 
 #[test]
 fn a_launch_with_an_unknown_node_stops_before_any_starts() {
-    let dir = scratch("launch-node");
-    let file = write(
-        &dir,
-        "n.launch.yaml",
+    launch_refused(
+        "node",
         "launch:\n- node:\n    pkg: a2v\n    exec: recorder\n- node:\n    pkg: a2v\n    exec: rendrer\n",
+        &["rendrer"],
     );
-    refused(&["launch", &file], &["rendrer"]);
 }
 
 #[test]
 fn a_launch_with_an_ill_typed_parameter_stops_before_any_node_starts() {
-    let dir = scratch("launch-param");
-    let file = write(
-        &dir,
-        "p.launch.yaml",
+    launch_refused(
+        "param",
         "launch:\n- node:\n    pkg: a2v\n    exec: motion_generator\n    param:\n    - {name: rate, value: fast}\n",
+        &["rate", "fast"],
     );
-    refused(&["launch", &file], &["rate", "fast"]);
 }
 
 #[test]
@@ -224,46 +237,42 @@ fn a_launch_argument_that_is_not_declared_is_named() {
     );
 }
 
+/// `a2v run motion_generator` with a params file `<tag>.yaml` holding `text`.
+fn params_refused(tag: &str, text: &str, names: &[&str]) {
+    let dir = scratch(tag);
+    let file = write(&dir, &format!("{tag}.yaml"), text);
+    let args = [
+        "run",
+        "motion_generator",
+        "--ros-args",
+        "--params-file",
+        &file,
+    ];
+    refused(&args, names);
+}
+
 #[test]
 fn a_params_file_for_another_node_is_named() {
-    let dir = scratch("params-node");
-    let file = write(
-        &dir,
-        "p.yaml",
+    params_refused(
+        "other-node",
         "renderer:\n  ros__parameters:\n    width: 3\n",
-    );
-    refused(
-        &[
-            "run",
-            "motion_generator",
-            "--ros-args",
-            "--params-file",
-            &file,
-        ],
-        &["p.yaml", "renderer", "motion_generator"],
+        &["other-node.yaml", "renderer", "motion_generator"],
     );
 }
 
 #[test]
 fn a_params_file_that_is_not_yaml_is_named() {
-    let dir = scratch("params-yaml");
-    let file = write(&dir, "p.yaml", "motion_generator: [\n");
-    refused(
-        &[
-            "run",
-            "motion_generator",
-            "--ros-args",
-            "--params-file",
-            &file,
-        ],
-        &["p.yaml", "YAML"],
+    params_refused(
+        "not-yaml",
+        "motion_generator: [\n",
+        &["not-yaml.yaml", "YAML"],
     );
 }
 
 // Model and data files.
 
 /// A copy of the shipped GLMI-M's checkpoint folder, for a test to spoil.
-fn model_copy(tag: &str) -> PathBuf {
+fn model_copy(tag: &str) -> Scratch {
     let dir = scratch(tag);
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bandai_namco/glmi_m");
     for f in ["model.safetensors", "train.json"] {
@@ -272,16 +281,11 @@ fn model_copy(tag: &str) -> PathBuf {
     dir
 }
 
-fn generate_from(model: &Path) -> Vec<String> {
+/// `a2v generate` from the checkpoint folder `model`.
+fn generate_refused(model: &Path, names: &[&str]) {
     let out = model.join("out").to_string_lossy().into_owned();
-    let model = model.to_string_lossy().into_owned();
-    vec![
-        "generate".into(),
-        "--model".into(),
-        model,
-        "--out".into(),
-        out,
-    ]
+    let model = model.to_string_lossy();
+    refused(&["generate", "--model", &model, "--out", &out], names);
 }
 
 #[test]
@@ -297,9 +301,7 @@ fn a_truncated_safetensors_is_named() {
     let dir = model_copy("truncated-model");
     let weights = std::fs::read(dir.join("model.safetensors")).unwrap();
     std::fs::write(dir.join("model.safetensors"), &weights[..weights.len() / 2]).unwrap();
-    let args = generate_from(&dir);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    refused(&args, &["model.safetensors", "lies outside the file"]);
+    generate_refused(&dir, &["model.safetensors", "lies outside the file"]);
 }
 
 #[test]
@@ -308,10 +310,8 @@ fn a_safetensors_of_another_model_is_named() {
     let classifier = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("models/bandai_namco/classifier/classifier.safetensors");
     std::fs::copy(classifier, dir.join("model.safetensors")).unwrap();
-    let args = generate_from(&dir);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    refused(
-        &args,
+    generate_refused(
+        &dir,
         &["model.safetensors is not train.json's glmi_m model"],
     );
 }
@@ -326,21 +326,14 @@ fn a_train_json_of_another_variant_is_named() {
         json.replace("\"glmi_m\"", "\"plain\""),
     )
     .unwrap();
-    let args = generate_from(&dir);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    refused(
-        &args,
-        &["model.safetensors is not train.json's plain model"],
-    );
+    generate_refused(&dir, &["model.safetensors is not train.json's plain model"]);
 }
 
 #[test]
 fn a_train_json_that_is_not_json_is_named() {
     let dir = model_copy("bad-json");
     std::fs::write(dir.join("train.json"), "{\"variant\": ").unwrap();
-    let args = generate_from(&dir);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    refused(&args, &["train.json is not a checkpoint's", "line 1"]);
+    generate_refused(&dir, &["train.json is not a checkpoint's", "line 1"]);
 }
 
 #[test]
