@@ -157,10 +157,12 @@ pub fn messages(path: &Path, topics: Option<&BTreeSet<String>>) -> Result<FileMe
     let Some(summary) = indexed else {
         return Ok(FileMessages::linear(file, topics));
     };
+    let mut summary = summary;
+    // In file order, for the chunk of each read request to be found by halving.
+    summary.chunk_indexes.sort_by_key(|c| c.chunk_start_offset);
     let topics = topics.cloned();
-    let mut reader = indexed_reader(&summary, &topics)
+    let reader = indexed_reader(&summary, &topics, &file)
         .with_context(|| format!("cannot index {}", path.display()))?;
-    reader.record_length_limit = Some(record_length_limit(&file));
     let mut channels: Vec<_> = summary.channels.values().collect();
     channels.sort_by_key(|c| c.id);
     Ok(FileMessages {
@@ -190,12 +192,15 @@ fn record_length_limit(file: &File) -> usize {
 fn indexed_reader(
     summary: &mcap::Summary,
     topics: &Option<BTreeSet<String>>,
+    file: &File,
 ) -> mcap::McapResult<IndexedReader> {
     let mut options = IndexedReaderOptions::new();
     if let Some(topics) = topics {
         options = options.include_topics(topics.iter().cloned());
     }
-    IndexedReader::new_with_options(summary, options)
+    let mut reader = IndexedReader::new_with_options(summary, options)?;
+    reader.record_length_limit = Some(record_length_limit(file));
+    Ok(reader)
 }
 
 /// Why the chunk whose data `data` is fails its CRC, if it does. Only uncompressed chunks (the
@@ -329,16 +334,16 @@ impl FileMessages {
                         file.read_exact_at(buffer, offset)?;
                         let chunk = summary
                             .chunk_indexes
-                            .iter()
-                            .position(|c| c.compressed_data_offset().ok() == Some(offset))
-                            .ok_or(mcap::McapError::BadIndex)?;
+                            .binary_search_by_key(&offset, |c| {
+                                c.compressed_data_offset().unwrap_or(0)
+                            })
+                            .map_err(|_| mcap::McapError::BadIndex)?;
                         match bad_crc(file, &summary.chunk_indexes[chunk], buffer)? {
                             None => reader.insert_chunk_record_data(offset, buffer)?,
                             Some(why) => {
                                 self.damaged.push(why);
                                 summary.chunk_indexes.remove(chunk);
-                                **reader = indexed_reader(summary, topics)?;
-                                reader.record_length_limit = Some(record_length_limit(file));
+                                **reader = indexed_reader(summary, topics, file)?;
                                 *pass_over = *given;
                             }
                         }
