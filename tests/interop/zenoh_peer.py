@@ -66,11 +66,13 @@ def wait_for(kind):
 
 if mode == 'listen':
     count = int(sys.argv[6])
+    # The subscriber before its token, as rmw_zenoh declares them: a publisher that sees the
+    # token may put at once, and the router must know where to route it by then.
+    history = zenoh.ext.HistoryConfig(detect_late_publishers=True) if latched else None
+    subscriber = zenoh.ext.declare_advanced_subscriber(session, f'{data_key}/*', history=history)
     node = session.liveliness().declare_token(f'@ros2_lv/{domain}/{zid}/0/0/NN/%/%/zenoh_listener')
     subscription = session.liveliness().declare_token(
         f'@ros2_lv/{domain}/{zid}/0/1/MS/%/%/zenoh_listener/{mangled}/{dds_type}/{type_hash}/{qos}')
-    history = zenoh.ext.HistoryConfig(detect_late_publishers=True) if latched else None
-    subscriber = zenoh.ext.declare_advanced_subscriber(session, f'{data_key}/*', history=history)
     print(json.dumps({'tokens': wait_for('MP')}), flush=True)
     for _ in range(count):
         sample = subscriber.recv()
