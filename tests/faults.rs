@@ -187,3 +187,76 @@ fn killed_nodes_are_respawned_and_the_streams_resume_within_2_s() {
     assert_eq!(values_on(&recorded, "/avatar/topology").len(), 2);
     assert_eq!(values_on(&recorded, "/robot_description").len(), 2);
 }
+
+/// A small file system of its own (a tmpfs), unmounted when dropped. Mounting takes root, as
+/// CI has.
+struct SmallDisk(std::path::PathBuf);
+
+impl SmallDisk {
+    fn mount(at: std::path::PathBuf, size: &str) -> SmallDisk {
+        std::fs::create_dir_all(&at).unwrap();
+        let out = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&at)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "mount a tmpfs: {}", failure(&out));
+        SmallDisk(at)
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_recorder_whose_disk_fills_up_stops_with_the_bag_closed() {
+    let dir = scratch_dir("disk-full");
+    let disk = SmallDisk::mount(dir.join("disk"), "16m");
+    let bag = disk.0.join("bag");
+    let mut recorder = a2v(61)
+        .args(["run", "recorder", "--ros-args", "-p"])
+        .arg(format!("output:={}", bag.display()))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The demo's bag (7.6 MiB of images and meshes) until the recorder has had enough.
+    let start = Instant::now();
+    while recorder.try_wait().unwrap().is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the recorder never stopped"
+        );
+        let played = a2v(61)
+            .args(["bag", "play", "--wait-for-subscribers", "10"])
+            .arg(repo("bags/demo_walk"))
+            .output()
+            .unwrap();
+        assert!(played.status.success(), "play: {}", failure(&played));
+    }
+    let out = recorder.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "the recorder went on past a full disk"
+    );
+    let error = stderr
+        .lines()
+        .find(|l| l.starts_with("error: "))
+        .unwrap_or_else(|| panic!("no error line: {stderr}"));
+    assert!(error.contains("MiB free, less than"), "{error}");
+    let kept: usize = error
+        .split("the ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count of messages kept in {error:?}"));
+    // rosbags and mcap read every message the recorder says it kept, the images among them.
+    let recorded = read_with_peers(&bag);
+    assert_eq!(recorded.len(), kept);
+    assert!(!values_on(&recorded, "/camera/front/image_raw").is_empty());
+    let info = a2v(61).args(["bag", "info"]).arg(&bag).output().unwrap();
+    assert!(info.status.success() && !String::from_utf8_lossy(&info.stderr).contains("warning"));
+}

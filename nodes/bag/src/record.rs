@@ -137,7 +137,7 @@ impl<S: Sink> Recording<S> {
             .name("recording-sink".into())
             .spawn(move || -> Result<S::Finished> {
                 let mut written = 0u64;
-                for item in rx {
+                let mut write = |item| -> Result<bool> {
                     match item {
                         ToWriter::Topic {
                             name,
@@ -152,14 +152,26 @@ impl<S: Sink> Recording<S> {
                         } => {
                             sink.write_message(&topic, log_time, publish_time, &data)?;
                             written += 1;
-                            if max.is_some_and(|m| written >= m) {
-                                stop.trigger();
-                                break;
-                            }
                         }
                     }
+                    Ok(!max.is_some_and(|m| written >= m))
+                };
+                let stopped = rx.iter().map(&mut write).find(|r| !matches!(r, Ok(true)));
+                // Whatever stopped it, the recording ends and what it has written is closed.
+                stop.trigger();
+                let finished = sink.finish();
+                match stopped {
+                    Some(Err(e)) => Err(match finished {
+                        Ok(_) => e.context(format!(
+                            "recording stopped; the {written} messages before are in the closed bag"
+                        )),
+                        Err(closing) => e.context(format!(
+                            "recording stopped, and the bag could not be closed ({closing:#}): \
+                             `a2v bag reindex` recovers its complete chunks"
+                        )),
+                    }),
+                    _ => finished,
                 }
-                sink.finish()
             })?;
         let wanted = filter.clone();
         let local =

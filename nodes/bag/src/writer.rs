@@ -5,6 +5,10 @@
 //! Cut-off safety: the open chunk is closed and flushed to disk every `flush_interval`, and
 //! metadata.yaml is rewritten at every split, so a SIGKILL loses at most that interval; what
 //! is on disk reads as complete chunks (and `a2v bag reindex` restores the summary).
+//!
+//! Full-disk safety: a message is refused once writing it would leave the file system too
+//! little room to close the bag (the open chunk, the summary, metadata.yaml), so that a
+//! recording that fills the disk ends in a bag that every reader opens.
 
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
@@ -86,6 +90,16 @@ impl Default for BagOptions {
             flush_interval: Duration::from_secs(1),
         }
     }
+}
+
+const WRITE_BUFFER: usize = 1 << 20;
+const MIB: f64 = (1 << 20) as f64;
+
+/// What an unprivileged writer may still put on the file system holding `dir`; None where
+/// the system does not say.
+fn free_bytes(dir: &Path) -> Option<u64> {
+    let stat = rustix::fs::statvfs(dir).ok()?;
+    Some(stat.f_bavail.saturating_mul(stat.f_frsize))
 }
 
 pub struct BagWriter {
@@ -173,9 +187,20 @@ impl BagWriter {
             self.close_file()?;
             self.open_file()?;
         }
-        let Some(file) = self.current.as_mut() else {
+        let Some(file) = self.current.as_ref() else {
             bail!("the bag is closed")
         };
+        let needed = self.bytes_to_close(file, cdr.len());
+        if let Some(free) = free_bytes(&self.dir).filter(|&free| free < needed) {
+            bail!(
+                "the file system of {} has {:.2} MiB free, less than the {:.2} MiB that this \
+                 message and closing the bag take",
+                self.dir.display(),
+                free as f64 / MIB,
+                needed as f64 / MIB
+            );
+        }
+        let file = self.current.as_mut().expect("checked above");
         let (channel_id, sequence) = file
             .channels
             .get_mut(topic)
@@ -225,6 +250,15 @@ impl BagWriter {
         summarize(&files, self.topics.values().cloned().collect())
     }
 
+    /// Bytes the open file may yet put on disk if `message` is written and the bag closed: the
+    /// open chunk, the buffer ahead of the file, the message, the summary (an index per chunk)
+    /// and metadata.yaml.
+    fn bytes_to_close(&self, file: &OpenFile, message: usize) -> u64 {
+        let chunks = file.bytes / self.options.chunk_size + 1;
+        let summary = chunks * 512 + (self.topics.len() as u64) * 16 * 1024;
+        self.options.chunk_size + WRITE_BUFFER as u64 + message as u64 + summary + 256 * 1024
+    }
+
     fn needs_split(&self, log_time: u64) -> bool {
         let Some(file) = &self.current else {
             return false;
@@ -253,7 +287,7 @@ impl BagWriter {
         let file =
             File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
         let writer =
-            write_options(&self.options).create(BufWriter::with_capacity(1 << 20, file))?;
+            write_options(&self.options).create(BufWriter::with_capacity(WRITE_BUFFER, file))?;
         let mut open = OpenFile {
             writer,
             info: FileInfo {
