@@ -137,6 +137,7 @@ impl<S: Sink> Recording<S> {
             .name("recording-sink".into())
             .spawn(move || -> Result<S::Finished> {
                 let mut written = 0u64;
+                // Writes one item; Ok(false) once max_messages are written.
                 let mut write = |item| -> Result<bool> {
                     match item {
                         ToWriter::Topic {
@@ -154,7 +155,7 @@ impl<S: Sink> Recording<S> {
                             written += 1;
                         }
                     }
-                    Ok(!max.is_some_and(|m| written >= m))
+                    Ok(max.is_none_or(|m| written < m))
                 };
                 let stopped = rx.iter().map(&mut write).find(|r| !matches!(r, Ok(true)));
                 // Whatever stopped it, the recording ends and what it has written is closed.
