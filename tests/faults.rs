@@ -8,6 +8,7 @@ use std::fs::File;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use common::bags::*;
+use common::netns;
 use common::*;
 
 /// The graph in real time at 10 Hz, each node a process of its own that is respawned.
@@ -259,4 +260,154 @@ fn a_recorder_whose_disk_fills_up_stops_with_the_bag_closed() {
     assert!(!values_on(&recorded, "/camera/front/image_raw").is_empty());
     let info = a2v(61).args(["bag", "info"]).arg(&bag).output().unwrap();
     assert!(info.status.success() && !String::from_utf8_lossy(&info.stderr).contains("warning"));
+}
+
+/// Two hosts over a wire that loses 5 % of the packets and delays the rest by 20 ms: the
+/// generator and the recorder on one, the avatar and a best-effort Cyclone DDS subscriber on
+/// the other. Joint states and the latched URDF go over it one way, the avatar's meshes (each
+/// about a hundred fragments) the other: the bag has every one, and the best-effort subscriber
+/// loses some without the stream stalling.
+#[test]
+fn over_a_lossy_slow_wire_reliable_topics_lose_nothing_and_best_effort_ones_go_on() {
+    const FRAMES: usize = 60;
+    let (hosts, wire) = netns::Hosts::lossy_pair(0.05, Duration::from_millis(20));
+    let dir = scratch_dir("lossy");
+    let bag = dir.join("bag");
+    let discovery = |i: usize| {
+        vec![
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST".to_owned()),
+            ("ROS_STATIC_PEERS", hosts.peers_of(i)),
+        ]
+    };
+    let spawn = |host: usize, node: &str, params: &[String]| {
+        let mut cmd = hosts.a2v(host, &discovery(host));
+        cmd.args(["run", node, "--ros-args"]);
+        for p in params {
+            cmd.args(["-p", p]);
+        }
+        cmd.stdout(File::create(dir.join(format!("{node}.out"))).unwrap())
+            .stderr(File::create(dir.join(format!("{node}.log"))).unwrap())
+            .spawn()
+            .unwrap()
+    };
+    let limit = Duration::from_secs(120);
+    let topics = "[/joint_states, /avatar/mesh, /robot_description]";
+    let recorder = spawn(
+        0,
+        "recorder",
+        &[
+            format!("output:={}", bag.display()),
+            format!("topics:={topics}"),
+        ],
+    );
+    let avatar = spawn(
+        1,
+        "avatar",
+        &["avatar:=template".into(), "marker_rate:=0.0".into()],
+    );
+    wait_for_log(&dir.join("recorder.log"), "recording to", limit);
+    wait_for_log(
+        &dir.join("avatar.log"),
+        "waiting for robot_description",
+        limit,
+    );
+    let mut best_effort = hosts.exec(1, &python());
+    best_effort
+        .arg(interop_script("cyclone_peer.py"))
+        .args([
+            "sub",
+            "/joint_states=sensor_msgs/msg/JointState@best_effort",
+        ])
+        .args(["--count", "1", "--timeout", "1", "--seconds", "600"])
+        .env("ROS_DOMAIN_ID", "70")
+        .env("A2V_CYCLONE_ADDRESS", &hosts.hosts[1].1)
+        .env("A2V_CYCLONE_PEER", &hosts.hosts[0].1)
+        .stdout(File::create(dir.join("best_effort.out")).unwrap());
+    let mut best_effort = best_effort.spawn().unwrap();
+    // The stream starts once the avatar, the recorder and the Cyclone subscriber are matched.
+    let generator = spawn(
+        0,
+        "motion_generator",
+        &[
+            format!("length:={FRAMES}"),
+            "loop:=false".into(),
+            "wait_matching_subscriptions:=3".into(),
+            "linger:=3.0".into(),
+        ],
+    );
+    let ended = wait_output(generator, limit);
+    let log = |node: &str| std::fs::read_to_string(dir.join(format!("{node}.log"))).unwrap();
+    assert!(
+        ended.status.success(),
+        "generator: {}",
+        log("motion_generator")
+    );
+    for node in [&avatar, &recorder, &best_effort] {
+        interrupt(node);
+    }
+    for (mut node, name) in [(avatar, "avatar"), (recorder, "recorder")] {
+        let status = wait_with_timeout(&mut node, Duration::from_secs(30));
+        assert!(status.is_some_and(|s| s.success()), "{name}: {}", log(name));
+    }
+    let _ = best_effort.wait();
+    let heard: Vec<serde_json::Value> = std::fs::read_to_string(dir.join("best_effort.out"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|l| l["topic"] == "/joint_states")
+        .collect();
+    let [there, back] = wire.stop();
+    assert!(
+        there[1] > 0 && back[1] > 0,
+        "the wire dropped nothing (passed, dropped: {there:?} there, {back:?} back)"
+    );
+
+    let recorded = read_with_peers(&bag);
+    let joints: Vec<(i64, i64)> = values_on(&recorded, "/joint_states")
+        .iter()
+        .map(stamp_of)
+        .collect();
+    assert_eq!(joints.len(), FRAMES, "joint states recorded");
+    let meshes: Vec<(i64, i64)> = values_on(&recorded, "/avatar/mesh")
+        .iter()
+        .map(stamp_of)
+        .collect();
+    assert_eq!(
+        meshes, joints,
+        "a mesh per joint state, in order, over the wire and back"
+    );
+    assert_eq!(values_on(&recorded, "/robot_description").len(), 1);
+    // How late the meshes came back, stamp to the recorder's receipt (one clock, one host).
+    let mut late: Vec<f64> = recorded
+        .iter()
+        .filter(|m| m["topic"] == "/avatar/mesh")
+        .map(|m| m["log_time"].as_f64().unwrap() * 1e-9 - stamp_seconds(&m["value"]))
+        .collect();
+    late.sort_by(f64::total_cmp);
+    println!(
+        "wire: {there:?} passed/dropped there, {back:?} back; meshes back after {:.3} s (median), {:.3} s (most)",
+        late[late.len() / 2],
+        late[late.len() - 1]
+    );
+    // Best effort: some lost, none repeated or reordered, and the end of the stream heard.
+    let heard: Vec<(i64, i64)> = heard.iter().map(|l| stamp_of(&l["value"])).collect();
+    let frames: Vec<Option<usize>> = heard
+        .iter()
+        .map(|s| joints.iter().position(|j| j == s))
+        .collect();
+    assert!(
+        heard.len() >= FRAMES / 4,
+        "best effort heard {} of {FRAMES}: {frames:?}",
+        heard.len()
+    );
+    assert!(
+        heard.windows(2).all(|p| p[0] < p[1]),
+        "best effort: {heard:?}"
+    );
+    let last = joints.iter().position(|s| s == heard.last().unwrap());
+    assert!(
+        last.is_some_and(|i| i >= FRAMES - 5),
+        "best effort stalled: its last sample is frame {last:?} of {FRAMES}"
+    );
+    println!("best effort heard {} of {FRAMES}: {frames:?}", heard.len());
 }

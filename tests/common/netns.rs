@@ -74,6 +74,38 @@ impl Hosts {
         net
     }
 
+    /// Two hosts, 10.233.0.1 and 10.233.0.2, joined point to point by a wire that drops each
+    /// packet with probability `loss` and delays the rest by `delay`, as `tc netem` would
+    /// (tests/interop/lossy_wire.py; this machine's kernel has no sch_netem).
+    pub fn lossy_pair(loss: f64, delay: std::time::Duration) -> (Hosts, Wire) {
+        let mut net = Hosts::empty("lossy");
+        let hub = net.make("wire");
+        let mut wire = Command::new("ip");
+        wire.args(["netns", "exec", &hub, &super::python()])
+            .arg(super::interop_script("lossy_wire.py"))
+            .args(["tun0", "tun1", "--loss", &loss.to_string()])
+            .args(["--delay", &delay.as_secs_f64().to_string()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        let mut child = wire.spawn().expect("runs the lossy wire");
+        let mut ready = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(child.stdout.as_mut().unwrap()),
+            &mut ready,
+        )
+        .unwrap();
+        assert!(ready.contains("ready"), "the wire did not start: {ready:?}");
+        for (i, tun) in ["tun0", "tun1"].into_iter().enumerate() {
+            let host = net.make(&format!("host{i}"));
+            let (own, far) = (format!("10.233.0.{}", i + 1), format!("10.233.0.{}", 2 - i));
+            ip(&["-n", &hub, "link", "set", tun, "netns", &host]);
+            ip(&["-n", &host, "addr", "add", &own, "peer", &far, "dev", tun]);
+            ip(&["-n", &host, "link", "set", tun, "up"]);
+            net.hosts.push((host, own));
+        }
+        (net, Wire(child))
+    }
+
     /// One host, with its loopback only: a machine of its own for a test's traffic.
     pub fn alone(tag: &str) -> Hosts {
         let mut net = Hosts::empty(tag);
@@ -143,6 +175,26 @@ impl Hosts {
             .map(|(_, (_, address))| address.as_str())
             .collect::<Vec<_>>()
             .join(";")
+    }
+}
+
+/// The lossy wire's program.
+pub struct Wire(std::process::Child);
+
+impl Wire {
+    /// Stops the wire: the packets it passed and dropped, first host to second and back.
+    pub fn stop(self) -> [[u64; 2]; 2] {
+        let Wire(child) = self;
+        let _ = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        let out = child.wait_with_output().unwrap();
+        let counts: serde_json::Value = String::from_utf8_lossy(&out.stderr)
+            .lines()
+            .find_map(|l| serde_json::from_str(l).ok())
+            .expect("the wire's counts");
+        ["a_to_b", "b_to_a"]
+            .map(|way| serde_json::from_value(counts[way].clone()).expect("passed and dropped"))
     }
 }
 

@@ -1,7 +1,8 @@
 """A Cyclone DDS peer for the interop tests, on ROS_DOMAIN_ID, discovering on loopback only.
 
-  sub TOPIC=TYPE[@latched]... --count N --timeout S [--seconds S]
-      subscribes (reliable; transient local with @latched) and prints one JSON line per sample:
+  sub TOPIC=TYPE[@latched|@best_effort]... --count N --timeout S [--seconds S]
+      subscribes (reliable; transient local with @latched; best effort, as rmw's sensor-data
+      profile, with @best_effort) and prints one JSON line per sample:
       {topic, value}; image data is replaced by its SHA-256 ("data_sha256") and length, and with
       --save DIR also written there raw (the file named in "saved"). Exits after N samples per
       topic, or after --seconds whatever arrived.
@@ -17,7 +18,7 @@ import sys
 import time
 
 from summary import summarise
-from ros_idl import LATCHED, RELIABLE, TYPES, CompressedImage, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
+from ros_idl import BEST_EFFORT, LATCHED, RELIABLE, TYPES, CompressedImage, Image, build, domain_id, plain  # noqa: I001  (sets CYCLONEDDS_URI first)
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
@@ -34,7 +35,7 @@ def subscribe(args):
     for spec in args.topics:
         name, typename = spec.split('=')
         typename, _, durability = typename.partition('@')
-        qos = LATCHED if durability == 'latched' else RELIABLE
+        qos = {'latched': LATCHED, 'best_effort': BEST_EFFORT}.get(durability, RELIABLE)
         readers[name] = DataReader(participant, dds_topic(participant, name, typename, qos), qos=qos)
     print(json.dumps({'ready': True}), flush=True)
     got = {name: 0 for name in readers}

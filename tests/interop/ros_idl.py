@@ -7,10 +7,14 @@ from dataclasses import dataclass
 # A2V_CYCLONE_RCVBUF (e.g. 4MB) sets Cyclone's socket receive buffer, as ROS 2's DDS tuning
 # guide advises for large messages; unset, Cyclone keeps its default.
 _rcvbuf = os.environ.get('A2V_CYCLONE_RCVBUF')
+# A2V_CYCLONE_ADDRESS and A2V_CYCLONE_PEER put the peer on a test's own network namespace: the
+# interface it talks on, and the address it looks for participants at (as ROS_STATIC_PEERS).
+_address = os.environ.get('A2V_CYCLONE_ADDRESS', '127.0.0.1')
+_peer = os.environ.get('A2V_CYCLONE_PEER', 'localhost')
 os.environ['CYCLONEDDS_URI'] = (
-    '<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>'
+    f'<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface address="{_address}"/></Interfaces>'
     '<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>'
-    '<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="localhost"/></Peers>'
+    f'<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex><Peers><Peer address="{_peer}"/></Peers>'
     '</Discovery>'
     + (f'<Internal><SocketReceiveBufferSize min="{_rcvbuf}"/></Internal>' if _rcvbuf else '')
     + '</Domain></CycloneDDS>'
@@ -257,6 +261,8 @@ TYPES = {
 
 # rclcpp's default: reliable, volatile, keep last 10.
 RELIABLE = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+# rmw's sensor-data profile: best effort, volatile, keep last 5.
+BEST_EFFORT = Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile, Policy.History.KeepLast(5))
 # Latched topics (/robot_description, /tf_static): the last sample reaches late joiners.
 LATCHED = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
 

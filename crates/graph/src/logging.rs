@@ -9,6 +9,7 @@ use std::cell::Cell;
 use std::collections::HashSet;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
+use std::time::{Duration, Instant};
 
 use ros2_client::log::LogLevel as RosLevel;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
@@ -98,6 +99,38 @@ thread_local! {
     static PUBLISHING: Cell<bool> = const { Cell::new(false) };
 }
 
+/// Which call sites may log now, each once a period (rclcpp's RCLCPP_WARN_THROTTLE), and how
+/// many messages each has held back since it last did.
+#[derive(Default)]
+pub struct Throttle(
+    std::collections::HashMap<&'static std::panic::Location<'static>, (Instant, u64)>,
+);
+
+impl Throttle {
+    /// Once a period from `site`: Some(messages held back since its last), else None.
+    pub fn allow(
+        &mut self,
+        site: &'static std::panic::Location<'static>,
+        period: Duration,
+        now: Instant,
+    ) -> Option<u64> {
+        match self.0.get_mut(site) {
+            Some((last, held)) if now.duration_since(*last) < period => {
+                *held += 1;
+                None
+            }
+            Some((last, held)) => {
+                *last = now;
+                Some(std::mem::take(held))
+            }
+            None => {
+                self.0.insert(site, (now, 0));
+                Some(0)
+            }
+        }
+    }
+}
+
 fn level_of(record: log::Level) -> LogLevel {
     match record {
         log::Level::Error => LogLevel::Error,
@@ -153,4 +186,31 @@ impl log::Log for Logger {
     }
 
     fn flush(&self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_throttled_site_logs_once_a_period_and_then_counts_what_it_held_back() {
+        let (here, there) = (std::panic::Location::caller(), {
+            #[track_caller]
+            fn site() -> &'static std::panic::Location<'static> {
+                std::panic::Location::caller()
+            }
+            site()
+        });
+        let (mut throttle, start, period) =
+            (Throttle::default(), Instant::now(), Duration::from_secs(5));
+        let at = |s: u64| start + Duration::from_millis(s);
+        assert_eq!(throttle.allow(here, period, at(0)), Some(0));
+        assert_eq!(throttle.allow(here, period, at(1000)), None);
+        assert_eq!(throttle.allow(here, period, at(4999)), None);
+        // Another call site has a period of its own.
+        assert_eq!(throttle.allow(there, period, at(4999)), Some(0));
+        assert_eq!(throttle.allow(here, period, at(5000)), Some(2));
+        assert_eq!(throttle.allow(here, period, at(6000)), None);
+        assert_eq!(throttle.allow(here, period, at(10000)), Some(1));
+    }
 }

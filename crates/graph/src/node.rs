@@ -58,7 +58,11 @@ pub struct Node {
     shutdown: Shutdown,
     wiring: Wiring,
     enclave: Option<String>,
+    throttle: std::sync::Mutex<crate::logging::Throttle>,
 }
+
+/// How often [`Node::warn_throttled`] lets one call site speak.
+pub const WARN_PERIOD: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl Node {
     /// Creates a node: resolves its name, namespace and parameters (defaults, then params files,
@@ -112,6 +116,7 @@ impl Node {
             shutdown,
             wiring: Wiring::default(),
             enclave: args.enclave.clone(),
+            throttle: Default::default(),
         })
     }
 
@@ -260,6 +265,24 @@ impl Node {
     #[track_caller]
     pub fn warn(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Warn, msg.as_ref());
+    }
+    /// Warns from this call site at most once every [`WARN_PERIOD`], as
+    /// RCLCPP_WARN_THROTTLE does: a node fed a bad message every frame says so once, and its
+    /// next warning counts those it held back.
+    #[track_caller]
+    pub fn warn_throttled(&self, msg: impl AsRef<str>) {
+        let site = std::panic::Location::caller();
+        let now = std::time::Instant::now();
+        let allowed = self.throttle.lock().unwrap().allow(site, WARN_PERIOD, now);
+        match allowed {
+            Some(0) => self.warn(msg),
+            Some(held) => self.warn(format!(
+                "{} ({held} more like it in the last {} s)",
+                msg.as_ref(),
+                WARN_PERIOD.as_secs()
+            )),
+            None => {}
+        }
     }
     #[track_caller]
     pub fn error(&self, msg: impl AsRef<str>) {

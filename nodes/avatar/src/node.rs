@@ -61,7 +61,7 @@ impl Roots {
                 t.header.frame_id.clone(),
                 ros::isometry(&t.transform),
             ));
-            if self.recent.len() > 64 {
+            if self.recent.len() > RECENT {
                 self.recent.pop_front();
             }
         }
@@ -161,6 +161,7 @@ pub async fn configure(mut node: Node) -> Result<Active> {
         marker_period: (config.marker_rate > 0.0).then(|| (1e9 / config.marker_rate) as i64),
         last_marker: None,
         topology_sent: false,
+        early: VecDeque::new(),
         avatar,
         texture,
         colors,
@@ -192,9 +193,14 @@ struct Posing {
     marker_period: Option<i64>,
     last_marker: Option<i64>,
     topology_sent: bool,
+    /// Joint states that came before any robot_description, posed once one comes: over a
+    /// lossy network the latched URDF (many fragments) can arrive after the first frames.
+    early: VecDeque<JointState>,
 }
 
 const TOPOLOGY_ID: u32 = 1;
+/// Root poses kept, and joint states held for a robot_description: 3.2 s at 20 Hz.
+const RECENT: usize = 64;
 
 impl Posing {
     async fn run(mut self, node: Node, inputs: Inputs) -> Result<()> {
@@ -218,13 +224,25 @@ impl Posing {
                 _ = shutdown.requested() => break,
                 description = descriptions.next() => match description {
                     Some(Ok((d, _))) => match self.avatar.set_description(&d.data) {
-                        Ok(name) => node.info(format!("retargeting from robot '{name}'")),
+                        Ok(name) => {
+                            node.info(format!("retargeting from robot '{name}'"));
+                            for state in std::mem::take(&mut self.early) {
+                                self.pose(&node, &state).await?;
+                            }
+                        }
                         Err(e) => node.error(format!("cannot drive the avatar from this robot_description: {e:#}")),
                     },
-                    Some(Err(e)) => node.warn(format!("dropped an unreadable robot_description: {e:?}")),
+                    Some(Err(e)) => node.warn_throttled(format!("dropped an unreadable robot_description: {e:?}")),
                     None => {}
                 },
                 state = joints.next() => match state {
+                    Some(Ok((state, _))) if !self.avatar.has_skeleton() => {
+                        if self.early.len() == RECENT {
+                            self.early.pop_front();
+                            node.warn_throttled(format!("no robot_description yet: keeping the last {RECENT} joint states only"));
+                        }
+                        self.early.push_back(state);
+                    }
                     Some(Ok((state, _))) => {
                         // Bounded: under a flood of other skeletons' /tf it would never end.
                         for _ in 0..64 {
@@ -235,7 +253,7 @@ impl Posing {
                         }
                         self.pose(&node, &state).await?;
                     }
-                    Some(Err(e)) => node.warn(format!("dropped an unreadable joint state: {e:?}")),
+                    Some(Err(e)) => node.warn_throttled(format!("dropped an unreadable joint state: {e:?}")),
                     None => {}
                 },
                 message = tf.next() => if let Some(Ok((message, _))) = message { self.roots.hear(&message) },
@@ -255,7 +273,7 @@ impl Posing {
         let deformed = match self.avatar.pose(&state.name, &state.position, &root) {
             Ok(d) => d.to_vec(),
             Err(why) => {
-                node.warn(format!("skipped a joint state: {why}"));
+                node.warn_throttled(format!("skipped a joint state: {why}"));
                 return Ok(());
             }
         };

@@ -183,7 +183,7 @@ impl Generator {
                 _ = shutdown.requested() => break,
                 command = commands.next() => match command {
                     Some(Ok((command, _))) => self.obey(&node, &command),
-                    Some(Err(e)) => node.warn(format!("dropped an unreadable command: {e:?}")),
+                    Some(Err(e)) => node.warn_throttled(format!("dropped an unreadable command: {e:?}")),
                     None => {}
                 },
                 tick = ticks.tick() => {

@@ -211,7 +211,7 @@ impl Drawing {
                             }
                         }
                         Some(Ok(_)) => {}
-                        Some(Err(e)) => node.warn(format!("dropped an unreadable topology: {e:?}")),
+                        Some(Err(e)) => node.warn_throttled(format!("dropped an unreadable topology: {e:?}")),
                         None => {}
                     }
                     continue;
@@ -226,7 +226,7 @@ impl Drawing {
                         continue;
                     }
                     Some(Ok((mesh, _))) => enqueue(&node, self.body.as_ref(), mesh, &mut queued),
-                    Some(Err(e)) => node.warn(format!("dropped an unreadable mesh: {e:?}")),
+                    Some(Err(e)) => node.warn_throttled(format!("dropped an unreadable mesh: {e:?}")),
                     None => {}
                 },
                 _ = std::future::ready(()), if !idle => {}
@@ -384,10 +384,10 @@ fn enqueue(
     queued: &mut VecDeque<(DeformedMesh, Pose)>,
 ) {
     let Some(b) = body else {
-        return node.warn("a mesh before any topology; skipped");
+        return node.warn_throttled("a mesh before any topology; skipped");
     };
     match ros::pose(&mesh, b.topology_id, &b.surface) {
         Ok(pose) => queued.push_back((mesh, pose)),
-        Err(e) => node.warn(format!("skipped a mesh: {e:#}")),
+        Err(e) => node.warn_throttled(format!("skipped a mesh: {e:#}")),
     }
 }
