@@ -7,7 +7,8 @@
       --save DIR also written there raw (the file named in "saved"). Exits after N samples per
       topic, or after --seconds whatever arrived.
   pub --timeout S
-      reads JSON lines {topic, type, value} on stdin, waits until each topic has a matched
+      reads JSON lines {topic, type, value[, latched]} on stdin (NaN and Infinity as Python's
+      json reads them), latched topics transient local, waits until each topic has a matched
       reader, publishes them in order, and waits for acknowledgement before exiting.
 """
 import argparse
@@ -71,7 +72,8 @@ def publish(args):
     writers = {}
     for m in messages:
         if m['topic'] not in writers:
-            writers[m['topic']] = DataWriter(participant, dds_topic(participant, m['topic'], m['type']), qos=RELIABLE)
+            qos = LATCHED if m.get('latched') else RELIABLE
+            writers[m['topic']] = DataWriter(participant, dds_topic(participant, m['topic'], m['type'], qos), qos=qos)
     deadline = time.monotonic() + args.timeout
     while any(w.get_publication_matched_status().current_count == 0 for w in writers.values()):
         if time.monotonic() > deadline:

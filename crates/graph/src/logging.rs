@@ -6,7 +6,7 @@
 //! per message): each kind of its messages is told once a process.
 
 use std::cell::Cell;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::{Mutex, Once};
 use std::time::{Duration, Instant};
@@ -99,22 +99,24 @@ thread_local! {
     static PUBLISHING: Cell<bool> = const { Cell::new(false) };
 }
 
-/// Which call sites may log now, each once a period (rclcpp's RCLCPP_WARN_THROTTLE), and how
-/// many messages each has held back since it last did.
+/// Which warnings may be logged now: each kind from each call site once a period (as
+/// rclcpp's RCLCPP_WARN_THROTTLE, but a kind apart, so that a NaN does not hide an unknown
+/// joint name), with how many of that kind were held back since it last was.
 #[derive(Default)]
-pub struct Throttle(
-    std::collections::HashMap<&'static std::panic::Location<'static>, (Instant, u64)>,
-);
+pub struct Throttle(HashMap<(&'static std::panic::Location<'static>, String), (Instant, u64)>);
 
 impl Throttle {
-    /// Once a period from `site`: Some(messages held back since its last), else None.
+    /// Once a period for `msg`'s kind (the message with its digits masked) from `site`:
+    /// Some(messages held back since the last), else None.
     pub fn allow(
         &mut self,
         site: &'static std::panic::Location<'static>,
+        msg: &str,
         period: Duration,
         now: Instant,
     ) -> Option<u64> {
-        match self.0.get_mut(site) {
+        let kind = msg.replace(|c: char| c.is_ascii_digit(), "#");
+        match self.0.get_mut(&(site, kind.clone())) {
             Some((last, held)) if now.duration_since(*last) < period => {
                 *held += 1;
                 None
@@ -124,7 +126,12 @@ impl Throttle {
                 Some(std::mem::take(held))
             }
             None => {
-                self.0.insert(site, (now, 0));
+                // Bounded, however many kinds a stream of bad messages makes up.
+                if self.0.len() >= 1024 {
+                    self.0
+                        .retain(|_, (last, _)| now.duration_since(*last) < period);
+                }
+                self.0.insert((site, kind), (now, 0));
                 Some(0)
             }
         }
@@ -146,10 +153,12 @@ impl log::Log for Logger {
     }
 
     fn log(&self, record: &log::Record) {
-        // tracing's log records of spans (the foxglove crate turns them on) are no messages.
+        // tracing's log records of spans (the foxglove crate turns them on) are no messages, and
+        // ros2-client echoes each warning a node sends to /rosout, which the node has printed.
         if !self.enabled(record.metadata())
             || PUBLISHING.with(Cell::get)
             || record.target() == "tracing::span"
+            || record.target() == "ros2_client::rosout"
         {
             return;
         }
@@ -193,7 +202,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_throttled_site_logs_once_a_period_and_then_counts_what_it_held_back() {
+    fn each_kind_of_warning_is_logged_once_a_period_and_then_counts_what_it_held_back() {
         let (here, there) = (std::panic::Location::caller(), {
             #[track_caller]
             fn site() -> &'static std::panic::Location<'static> {
@@ -201,16 +210,18 @@ mod tests {
             }
             site()
         });
-        let (mut throttle, start, period) =
-            (Throttle::default(), Instant::now(), Duration::from_secs(5));
-        let at = |s: u64| start + Duration::from_millis(s);
-        assert_eq!(throttle.allow(here, period, at(0)), Some(0));
-        assert_eq!(throttle.allow(here, period, at(1000)), None);
-        assert_eq!(throttle.allow(here, period, at(4999)), None);
-        // Another call site has a period of its own.
-        assert_eq!(throttle.allow(there, period, at(4999)), Some(0));
-        assert_eq!(throttle.allow(here, period, at(5000)), Some(2));
-        assert_eq!(throttle.allow(here, period, at(6000)), None);
-        assert_eq!(throttle.allow(here, period, at(10000)), Some(1));
+        let mut throttle = Throttle::default();
+        let (start, period) = (Instant::now(), Duration::from_secs(5));
+        let mut allow =
+            |site, msg, ms| throttle.allow(site, msg, period, start + Duration::from_millis(ms));
+        assert_eq!(allow(here, "stamp 1.5 repeats", 0), Some(0));
+        assert_eq!(allow(here, "stamp 2.5 repeats", 1000), None);
+        assert_eq!(allow(here, "stamp 3.5 repeats", 4999), None);
+        // Another kind, or another call site, has a period of its own.
+        assert_eq!(allow(here, "joint x has position NaN", 4999), Some(0));
+        assert_eq!(allow(there, "stamp 1.5 repeats", 4999), Some(0));
+        assert_eq!(allow(here, "stamp 4.5 repeats", 5000), Some(2));
+        assert_eq!(allow(here, "stamp 5.5 repeats", 6000), None);
+        assert_eq!(allow(here, "stamp 6.5 repeats", 10000), Some(1));
     }
 }

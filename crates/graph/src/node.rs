@@ -266,14 +266,18 @@ impl Node {
     pub fn warn(&self, msg: impl AsRef<str>) {
         self.log(LogLevel::Warn, msg.as_ref());
     }
-    /// Warns from this call site at most once every [`WARN_PERIOD`], as
+    /// Warns of each kind from this call site at most once every [`WARN_PERIOD`], as
     /// RCLCPP_WARN_THROTTLE does: a node fed a bad message every frame says so once, and its
-    /// next warning counts those it held back.
+    /// next warning of the kind counts those it held back.
     #[track_caller]
     pub fn warn_throttled(&self, msg: impl AsRef<str>) {
         let site = std::panic::Location::caller();
         let now = std::time::Instant::now();
-        let allowed = self.throttle.lock().unwrap().allow(site, WARN_PERIOD, now);
+        let allowed = self
+            .throttle
+            .lock()
+            .unwrap()
+            .allow(site, msg.as_ref(), WARN_PERIOD, now);
         match allowed {
             Some(0) => self.warn(msg),
             Some(held) => self.warn(format!(

@@ -64,3 +64,56 @@ impl Avatar {
         Ok(self.deformer.deform(&self.body, &pose))
     }
 }
+
+/// How far back a stamp may jump and still be the stream starting over (a bag played in a
+/// loop, a generator restarted) rather than a message out of order.
+const STARTED_OVER: i64 = 1_000_000_000;
+
+/// Whether a joint state stamped `stamp` (ns) may follow the last one posed: not the same stamp
+/// again, and not one that went back by less than [`STARTED_OVER`].
+pub fn in_order(last: Option<i64>, stamp: i64) -> Result<(), String> {
+    let Some(last) = last else {
+        return Ok(());
+    };
+    let seconds = |ns: i64| {
+        format!(
+            "{}.{:09}",
+            ns.div_euclid(1_000_000_000),
+            ns.rem_euclid(1_000_000_000)
+        )
+    };
+    if stamp == last {
+        Err(format!("stamp {} repeats the last one", seconds(stamp)))
+    } else if stamp < last && last - stamp < STARTED_OVER {
+        Err(format!(
+            "stamp {} is {:.3} s before the last one, {}",
+            seconds(stamp),
+            (last - stamp) as f64 * 1e-9,
+            seconds(last)
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeated_and_slightly_older_stamps_are_out_of_order_and_a_jump_back_starts_over() {
+        let s = 1_000_000_000;
+        assert!(in_order(None, 5 * s).is_ok());
+        assert!(in_order(Some(5 * s), 5 * s + 1).is_ok());
+        assert_eq!(
+            in_order(Some(5 * s), 5 * s).unwrap_err(),
+            "stamp 5.000000000 repeats the last one"
+        );
+        assert_eq!(
+            in_order(Some(5 * s), 5 * s - s / 20).unwrap_err(),
+            "stamp 4.950000000 is 0.050 s before the last one, 5.000000000"
+        );
+        // A bag of 3 s played in a loop goes back 3 s each time round.
+        assert!(in_order(Some(5 * s), 2 * s).is_ok());
+    }
+}
