@@ -163,3 +163,65 @@ fn the_avatar_drops_bad_joint_states_from_a_cyclone_publisher_says_why_once_and_
     }
     assert_eq!(warnings.len(), expected.len(), "{warnings:#?}");
 }
+
+/// A 4096² rgb8 image (50 MB, some 37 000 fragments) among small ones: the recorder takes it
+/// whole and goes on recording.
+#[test]
+fn a_50_mb_image_from_a_cyclone_publisher_is_recorded_whole_and_the_next_one_too() {
+    let domain = 63;
+    let dir = scratch_dir("huge-image");
+    let bag = dir.join("bag");
+    let mut recorder = a2v(domain)
+        .args(["run", "recorder", "--ros-args", "-p"])
+        .arg(format!("output:={}", bag.display()))
+        .args(["-p", "topics:=[/camera/huge/image_raw]"])
+        .stderr(File::create(dir.join("recorder.log")).unwrap())
+        .spawn()
+        .unwrap();
+    wait_for_log(
+        &dir.join("recorder.log"),
+        "recording to",
+        Duration::from_secs(60),
+    );
+    let image = |i: u32, side: u32| {
+        let len = side * side * 3;
+        json!({"topic": "/camera/huge/image_raw", "type": "sensor_msgs/msg/Image", "value": {
+            "header": {"stamp": {"sec": i, "nanosec": 0}, "frame_id": "camera"},
+            "height": side, "width": side, "encoding": "rgb8", "is_bigendian": 0,
+            "step": side * 3, "data": {"pattern": len}}})
+    };
+    let lines = format!("{}\n{}\n{}\n", image(1, 16), image(2, 4096), image(3, 16));
+    let mut publisher = python_command("cyclone_peer.py", domain)
+        .args(["pub", "--timeout", "60"])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = publisher.stdin.take().unwrap();
+    stdin.write_all(lines.as_bytes()).unwrap();
+    drop(stdin);
+    let published = wait_output(publisher, Duration::from_secs(90));
+    assert!(
+        published.status.success(),
+        "publisher: {}",
+        failure(&published)
+    );
+    interrupt(&recorder);
+    let status = wait_with_timeout(&mut recorder, Duration::from_secs(30));
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "the recorder did not stop cleanly"
+    );
+
+    let images = values_on(&read_with_peers(&bag), "/camera/huge/image_raw");
+    let stamps: Vec<(i64, i64)> = images.iter().map(stamp_of).collect();
+    assert_eq!(stamps, [(1, 0), (2, 0), (3, 0)]);
+    let pattern: Vec<u8> = (0..4096 * 4096 * 3).map(|i| (i % 251) as u8).collect();
+    use sha2::Digest as _;
+    let sha = format!("{:x}", sha2::Sha256::digest(&pattern));
+    assert_eq!(
+        images[1]["data"],
+        json!({"sha256": sha, "len": pattern.len()})
+    );
+    assert_eq!(images[2]["data"].as_array().unwrap().len(), 16 * 16 * 3);
+}

@@ -8,7 +8,8 @@
       topic, or after --seconds whatever arrived.
   pub --timeout S
       reads JSON lines {topic, type, value[, latched]} on stdin (NaN and Infinity as Python's
-      json reads them), latched topics transient local, waits until each topic has a matched
+      json reads them; a "data" of {"pattern": N} is N bytes 0, 1, ... 250, 0, 1, ...), latched
+      topics transient local, waits until each topic has a matched
       reader, publishes them in order, and waits for acknowledgement before exiting.
 """
 import argparse
@@ -82,7 +83,12 @@ def publish(args):
         time.sleep(0.01)
     time.sleep(0.3)
     for m in messages:
-        writers[m['topic']].write(build(TYPES[m['type']], m['value']))
+        value = m['value']
+        if isinstance(value.get('data'), dict):
+            # {"pattern": N}: N bytes counting 0 to 250 over and over, too many for JSON.
+            n = value['data']['pattern']
+            value = dict(value, data=(bytes(range(251)) * (n // 251 + 1))[:n])
+        writers[m['topic']].write(build(TYPES[m['type']], value))
         time.sleep(0.005)
     for w in writers.values():
         w.wait_for_acks(duration(seconds=5))

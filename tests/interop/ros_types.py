@@ -1,6 +1,7 @@
 """Shared helpers for the interop tests: the rosbags Jazzy type store extended with
 action2video_msgs, and conversion between rosbags messages and plain JSON-like values."""
 import dataclasses
+import hashlib
 import json
 import pathlib
 
@@ -77,12 +78,22 @@ def _build_field(store, spec, value):
     return [_build_field(store, inner, v) for v in value]
 
 
+# Byte arrays longer than this come as {sha256, len}: a list of 50 million ints is gigabytes.
+DIGEST_BYTES_OVER = 16 << 20
+
+
+def digest(data):
+    return {'sha256': hashlib.sha256(data).hexdigest(), 'len': len(data)}
+
+
 def plain(msg):
     """A rosbags message as plain Python values, numpy arrays as lists. ROS field names are
     lower case and constant names upper case, so upper-case attributes are constants."""
     if dataclasses.is_dataclass(msg):
         return {f.name: plain(getattr(msg, f.name)) for f in dataclasses.fields(msg) if f.name != '__msgtype__' and not f.name.isupper()}
     if isinstance(msg, np.ndarray):
+        if msg.dtype == np.uint8 and msg.size > DIGEST_BYTES_OVER:
+            return digest(msg.tobytes())
         return msg.tolist()
     if isinstance(msg, (list, tuple)):
         return [plain(v) for v in msg]
@@ -98,7 +109,7 @@ def dumps(value):
 def plain_mcap(o):
     """A message mcap_ros2 decoded as plain Python values (bytes as lists of ints)."""
     if isinstance(o, (bytes, bytearray)):
-        return list(o)
+        return digest(o) if len(o) > DIGEST_BYTES_OVER else list(o)
     if isinstance(o, (list, tuple)):
         return [plain_mcap(v) for v in o]
     if hasattr(o, '__slots__') and not isinstance(o, (int, float, str, bool)):
