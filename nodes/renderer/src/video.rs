@@ -184,6 +184,10 @@ impl Mp4 {
 }
 
 /// Every `every`th frame of each view, shrunk to `cell` pixels high: rows are views.
+/// Most frames a contact sheet shows across: a longer stream keeps every other one and takes
+/// half as many from then on, so that hours of it make a sheet (and a memory) of this size.
+const MOST_COLUMNS: usize = 64;
+
 pub struct ContactSheet {
     pub every: usize,
     pub cell: u32,
@@ -242,6 +246,17 @@ impl ContactSheet {
                     .round()
                     .max(1.0) as u32;
                 row.push(shrink(v, width, self.cell));
+            }
+            if self.rows[0].len() > MOST_COLUMNS {
+                // MOST_COLUMNS is even: the frame just added, seen = MOST_COLUMNS × every, stays.
+                for row in &mut self.rows {
+                    let mut keep = false;
+                    row.retain(|_| {
+                        keep = !keep;
+                        keep
+                    });
+                }
+                self.every *= 2;
             }
         }
         self.seen += 1;
@@ -403,5 +418,25 @@ mod tests {
         assert_eq!(image.dimensions(), (48, 16));
         assert_eq!(image.get_pixel(20, 2)[0], 90);
         assert_eq!(image.get_pixel(40, 12)[0], 255);
+    }
+
+    #[test]
+    fn a_long_streams_sheet_keeps_every_other_frame_once_full_and_stays_that_wide() {
+        let mut sheet = ContactSheet::new(1, 8);
+        let shade = |k: usize| (k % 251) as u8;
+        for k in 0..=MOST_COLUMNS * 3 {
+            sheet.add(&[frame(shade(k))]);
+        }
+        // Frames 0, 4, 8 … 192: halved twice, at 65 and at 129 frames, every fourth since.
+        assert_eq!(sheet.every, 4);
+        let image = sheet.image();
+        assert_eq!(image.width(), 16 * 49);
+        for (column, k) in (0..=MOST_COLUMNS * 3).step_by(4).enumerate() {
+            assert_eq!(
+                image.get_pixel(16 * column as u32, 0)[0],
+                shade(k),
+                "column {column}"
+            );
+        }
     }
 }

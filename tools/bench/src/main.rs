@@ -14,6 +14,7 @@ mod deform;
 mod graph;
 mod model;
 mod render;
+mod soak;
 mod stream;
 mod tflite;
 mod zenoh;
@@ -112,6 +113,28 @@ enum Command {
         out: PathBuf,
         /// More launch arguments (name:=value), e.g. bag_compression:=zstd.
         args: Vec<String>,
+    },
+    /// The demo graph for minutes in real time, each node a process: every node's RSS and CPU
+    /// over the run, and the frames streamed, drawn and recorded (samples in OUT/soak.csv).
+    Soak {
+        /// The launch file to run.
+        #[arg(long, default_value = "launch_configs/demo.launch.yaml")]
+        launch: PathBuf,
+        /// Minutes of streaming.
+        #[arg(long, default_value_t = 10.0)]
+        minutes: f64,
+        /// The generator's frame rate (Hz).
+        #[arg(long, default_value_t = 20.0)]
+        rate: f64,
+        /// Width and height of each view: 256² keeps the bag of 10 minutes to some 10 GB.
+        #[arg(long, default_value_t = 256)]
+        size: u32,
+        /// Seconds between samples.
+        #[arg(long, default_value_t = 5.0)]
+        interval: f64,
+        /// Folder for the run's bag, videos, log and samples.
+        #[arg(long, default_value = "out/bench/soak")]
+        out: PathBuf,
     },
     /// CPU use of a motion generator node streaming to a recorder.
     Stream {
@@ -299,6 +322,28 @@ async fn run(cli: Cli) -> Result<()> {
                 "{}",
                 tokio::task::spawn_blocking(move || graph::graph(&launch, rate, runs, &out, &args))
                     .await??
+            );
+            Ok(())
+        }
+        Command::Soak {
+            launch,
+            minutes,
+            rate,
+            size,
+            interval,
+            out,
+        } => {
+            let soak = soak::Soak {
+                launch,
+                minutes,
+                rate,
+                size,
+                interval: std::time::Duration::from_secs_f64(interval),
+                out,
+            };
+            print!(
+                "{}",
+                tokio::task::spawn_blocking(move || soak::soak(&soak)).await??
             );
             Ok(())
         }

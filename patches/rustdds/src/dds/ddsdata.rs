@@ -60,6 +60,16 @@ impl DDSData {
     }
   }
 
+  // Drops the payload, keeping the change's place (and so its duplicate detection) in the
+  // cache: for a change its only DataReader has taken, which nothing reads again.
+  pub(crate) fn release(&mut self) {
+    match self {
+      DDSData::Data { serialized_payload } => serialized_payload.value = Bytes::new(),
+      DDSData::DisposeByKey { key, .. } => key.value = Bytes::new(),
+      DDSData::DisposeByKeyHash { .. } => {}
+    }
+  }
+
   pub(crate) fn reallocate(&mut self) {
     match self {
       DDSData::Data { serialized_payload } => serialized_payload.reallocate(),

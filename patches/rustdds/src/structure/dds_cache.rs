@@ -145,6 +145,12 @@ pub(crate) struct TopicCache {
   // would need 2^32 receives within it.
   last_added_instant: Timestamp,
 
+  // DataReaders of this topic in the participant. With one, a change it has taken is read
+  // by nothing else, so its payload is released at once (see `release_taken`) instead of
+  // being kept until the History depth evicts it: a recorder subscribing with depth 1000
+  // would otherwise keep its last 1000 images of every topic.
+  readers: usize,
+
   // sequence_numbers is an index to "changes" by GUID and SN
   sequence_numbers: BTreeMap<GUID, BTreeMap<SequenceNumber, Timestamp>>,
 
@@ -168,6 +174,7 @@ impl TopicCache {
       changes: BTreeMap::new(),
       changes_reallocated_up_to: Timestamp::ZERO,
       last_added_instant: Timestamp::ZERO,
+      readers: 0,
       sequence_numbers: BTreeMap::new(),
       received_reliably_before: BTreeMap::new(),
     };
@@ -572,6 +579,24 @@ impl TopicCache {
     self.topic_name.clone()
   }
 
+  pub(crate) fn reader_created(&mut self) {
+    self.readers += 1;
+  }
+
+  pub(crate) fn reader_dropped(&mut self) {
+    self.readers = self.readers.saturating_sub(1);
+  }
+
+  // A DataReader has taken the change received at `instant`: if it is the topic's only
+  // one, the payload is dropped now.
+  pub(crate) fn release_taken(&mut self, instant: Timestamp) {
+    if self.readers == 1 {
+      if let Some(cc) = self.changes.get_mut(&instant) {
+        cc.data_value.release();
+      }
+    }
+  }
+
   #[cfg(test)]
   pub(crate) fn max_keep_samples(&self) -> i32 {
     self.max_keep_samples
@@ -871,5 +896,37 @@ mod tests {
         .count(),
       3
     );
+  }
+
+  #[test]
+  fn a_change_taken_by_the_only_reader_lets_go_of_its_payload_and_stays_known() {
+    let payload = || SerializedPayload {
+      value: bytes::Bytes::from(vec![7u8; 1 << 20]),
+      ..SerializedPayload::default()
+    };
+    let writer = GUID::new(GuidPrefix::new(&[3; 12]), EntityId::UNKNOWN);
+    let change = |sn| {
+      CacheChange::new(writer, SequenceNumber::new(sn), WriteOptions::default(), DDSData::new(payload()))
+    };
+    let mut cache = keep_all_topic_cache();
+    let (first, second) = (Timestamp::now(), Timestamp::now() + crate::Duration::from_secs(1));
+    cache.add_change(&first, change(1));
+    cache.add_change(&second, change(2));
+    // The payload's bytes, its encapsulation header left out.
+    let size = |cache: &TopicCache, at| cache.changes[&at].data_value.payload_size().saturating_sub(4);
+
+    // Two readers: the other has yet to take it.
+    cache.reader_created();
+    cache.reader_created();
+    cache.release_taken(first);
+    assert_eq!(size(&cache, first), 1 << 20);
+
+    cache.reader_dropped();
+    cache.release_taken(first);
+    assert_eq!(size(&cache, first), 0);
+    assert_eq!(size(&cache, second), 1 << 20);
+    // Still known: a late repeat of it is a duplicate, not a new sample.
+    cache.add_change(&(second + crate::Duration::from_secs(1)), change(1));
+    assert_eq!(cache.changes.len(), 2);
   }
 }

@@ -120,6 +120,9 @@ where
   DA: DeserializerAdapter<D>,
 {
   fn drop(&mut self) {
+    if let Ok(mut topic_cache) = self.topic_cache.lock() {
+      topic_cache.reader_dropped();
+    }
     // Tell dp_event_loop
     self.my_subscriber.remove_reader(self.my_guid);
 
@@ -169,6 +172,7 @@ where
 
     // Verify that the topic cache corresponds to the topic of the Reader
     let topic_cache_name = topic_cache.lock().unwrap().topic_name();
+    topic_cache.lock().unwrap().reader_created();
     if topic.name() != topic_cache_name {
       return Err(CreateError::Internal {
         reason: format!(
@@ -348,7 +352,7 @@ where
       Some(policy::Reliability::Reliable { .. })
     );
 
-    let topic_cache = self.acquire_the_topic_cache_guard();
+    let mut topic_cache = self.acquire_the_topic_cache_guard();
 
     let mut read_state_ref = self.read_state.lock().unwrap();
     let latest_instant = read_state_ref.latest_instant;
@@ -382,6 +386,7 @@ where
         read_state_ref
           .last_read_sn
           .insert(writer_guid, sequence_number);
+        topic_cache.release_taken(timestamp);
 
         // // Debug sanity check:
         // use crate::Duration;
