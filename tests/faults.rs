@@ -50,25 +50,13 @@ fn respawning_graph(bag: &std::path::Path) -> String {
     )
 }
 
-/// The launched process running `a2v run EXEC`, a child of the launcher's.
+/// The launched process running `a2v run EXEC`.
 fn node_process(launcher: u32, exec: &str) -> u32 {
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let stat = std::fs::read_to_string(entry.path().join("stat")).unwrap_or_default();
-        // The parent's pid is the second field after the command's name in parentheses.
-        let parent = stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
-            .and_then(|p| p.parse::<u32>().ok());
-        let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
-        let args: Vec<&[u8]> = cmdline.split(|&b| b == 0).collect();
-        if parent == Some(launcher) && args.get(1..3) == Some(&[b"run", exec.as_bytes()][..]) {
-            return pid;
-        }
-    }
-    panic!("no process of {exec} under the launcher {launcher}");
+    let processes = a2v_graph::launcher::launched_processes(launcher);
+    let found = processes.iter().find(|(e, _)| e == exec);
+    found
+        .unwrap_or_else(|| panic!("no {exec} under the launcher: {processes:?}"))
+        .1
 }
 
 fn seconds_now() -> f64 {

@@ -262,6 +262,49 @@ fn urdf_and_glb_avatars_never_panic() {
     });
 }
 
+#[test]
+fn photos_obj_meshes_and_safetensors_never_panic() {
+    // Photos: 200² (the least a person may be tall) as PNG and as JPEG.
+    let picture = image::RgbImage::from_fn(200, 200, |x, y| {
+        image::Rgb([x as u8, y as u8, (x ^ y) as u8])
+    });
+    let encoded = |format| {
+        let mut out = std::io::Cursor::new(Vec::new());
+        picture.write_to(&mut out, format).unwrap();
+        out.into_inner()
+    };
+    let photos = [image::ImageFormat::Png, image::ImageFormat::Jpeg].map(encoded);
+    fuzz("photo", &photos, |b| a2v_avatar::photo::decode(b).is_ok());
+    // OBJ, as the MakeHuman assets write it; what it takes, every index of it is then looked up
+    // (one out of bounds panics, a crash).
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\ng body\nf 1/1 2/2 3/3 4/1\ng top\nf -4 -3//1 -2/3/1\n";
+    fuzz("OBJ", &[obj.as_bytes().to_vec()], |b| {
+        let Ok(o) = a2v_avatar::formats::obj::Obj::parse(&text(b)) else {
+            return false;
+        };
+        for (group, corners) in o.triangles() {
+            let _ = &o.groups[group];
+            for (p, uv) in corners {
+                let _ = o.positions[p];
+                let _ = uv.map(|uv| o.uvs[uv]);
+            }
+        }
+        true
+    });
+    // safetensors, read into a model's variables as a checkpoint is.
+    let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+    let layer = vs.root().sub("layer");
+    let _ = layer.zeros("weight", &[4, 3]);
+    let _ = layer.zeros("bias", &[4]);
+    let dir = scratch("safetensors");
+    let path = dir.join("model.safetensors");
+    vs.save(&path).unwrap();
+    fuzz("safetensors", &[std::fs::read(&path).unwrap()], |b| {
+        a2v_motion_generator::model::checkpoint::fill_from_safetensors(&vs, b).is_ok()
+    });
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// Found by the glb fuzzer: a _SOURCE index of a billion had the reader allocate 14 GB.
 #[test]
 fn a_glb_naming_a_vertex_past_its_mesh_is_refused_without_allocating_it() {

@@ -299,6 +299,38 @@ pub async fn run_as_processes(
     }
 }
 
+/// The node processes a `--processes` launcher has running: (EXEC, pid) of each child
+/// `a2v run EXEC` of the launcher `pid`, as /proc shows them (for tests and benchmarks that
+/// kill or watch one).
+pub fn launched_processes(launcher: u32) -> Vec<(String, u32)> {
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    let mut found = Vec::new();
+    for entry in entries.flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let stat = std::fs::read_to_string(entry.path().join("stat")).unwrap_or_default();
+        // The parent's pid is the second field after the command's name in parentheses.
+        let parent = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
+            .and_then(|p| p.parse::<u32>().ok());
+        let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
+        let args: Vec<String> = cmdline
+            .split(|&b| b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if parent == Some(launcher) && args.get(1).is_some_and(|a| a == "run") {
+            if let Some(exec) = args.get(2) {
+                found.push((exec.clone(), pid));
+            }
+        }
+    }
+    found
+}
+
 /// Starts a node's process, with a thread that passes on what it prints and picks out its
 /// report of being configured.
 fn spawn_process(exe: &Path, launched: &LaunchNode) -> Result<Process> {

@@ -65,34 +65,53 @@ impl Avatar {
     }
 }
 
-/// How far back a stamp may jump and still be the stream starting over (a bag played in a
-/// loop, a generator restarted) rather than a message out of order.
+/// How far back a stamp may jump and still be the stream starting over (a generator
+/// restarted) rather than a message out of order.
 const STARTED_OVER: i64 = 1_000_000_000;
 
-/// Whether a joint state stamped `stamp` (ns) may follow the last one posed: not the same stamp
-/// again, and not one that went back by less than [`STARTED_OVER`].
-pub fn in_order(last: Option<i64>, stamp: i64) -> Result<(), String> {
-    let Some(last) = last else {
-        return Ok(());
-    };
-    let seconds = |ns: i64| {
-        format!(
-            "{}.{:09}",
-            ns.div_euclid(1_000_000_000),
-            ns.rem_euclid(1_000_000_000)
-        )
-    };
-    if stamp == last {
-        Err(format!("stamp {} repeats the last one", seconds(stamp)))
-    } else if stamp < last && last - stamp < STARTED_OVER {
-        Err(format!(
-            "stamp {} is {:.3} s before the last one, {}",
-            seconds(stamp),
-            (last - stamp) as f64 * 1e-9,
-            seconds(last)
-        ))
-    } else {
-        Ok(())
+/// The stamps of the joint states posed so far, to tell one out of order from the stream
+/// starting over.
+#[derive(Default)]
+pub struct Stamps {
+    first: Option<i64>,
+    last: Option<i64>,
+}
+
+impl Stamps {
+    /// Whether a joint state stamped `stamp` (ns) may be posed next: not with the last one's
+    /// stamp again, nor an earlier one, unless it goes back to where the stream began or before
+    /// (a bag played in a loop), or [`STARTED_OVER`] or more.
+    pub fn check(&self, stamp: i64) -> Result<(), String> {
+        let (Some(first), Some(last)) = (self.first, self.last) else {
+            return Ok(());
+        };
+        let seconds = |ns: i64| {
+            format!(
+                "{}.{:09}",
+                ns.div_euclid(1_000_000_000),
+                ns.rem_euclid(1_000_000_000)
+            )
+        };
+        if stamp == last {
+            Err(format!("stamp {} repeats the last one", seconds(stamp)))
+        } else if stamp < last && stamp > first && last - stamp < STARTED_OVER {
+            Err(format!(
+                "stamp {} is {:.3} s before the last one, {}",
+                seconds(stamp),
+                (last - stamp) as f64 * 1e-9,
+                seconds(last)
+            ))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// A joint state stamped `stamp` was posed.
+    pub fn posed(&mut self, stamp: i64) {
+        if self.last.is_none_or(|last| stamp < last) {
+            self.first = Some(stamp);
+        }
+        self.last = Some(stamp);
     }
 }
 
@@ -101,19 +120,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn repeated_and_slightly_older_stamps_are_out_of_order_and_a_jump_back_starts_over() {
+    fn repeated_and_earlier_stamps_are_out_of_order_and_a_loop_or_a_restart_starts_over() {
         let s = 1_000_000_000;
-        assert!(in_order(None, 5 * s).is_ok());
-        assert!(in_order(Some(5 * s), 5 * s + 1).is_ok());
+        let mut stamps = Stamps::default();
+        assert!(stamps.check(5 * s).is_ok());
+        stamps.posed(5 * s);
+        stamps.posed(6 * s);
         assert_eq!(
-            in_order(Some(5 * s), 5 * s).unwrap_err(),
-            "stamp 5.000000000 repeats the last one"
+            stamps.check(6 * s).unwrap_err(),
+            "stamp 6.000000000 repeats the last one"
         );
         assert_eq!(
-            in_order(Some(5 * s), 5 * s - s / 20).unwrap_err(),
-            "stamp 4.950000000 is 0.050 s before the last one, 5.000000000"
+            stamps.check(6 * s - s / 20).unwrap_err(),
+            "stamp 5.950000000 is 0.050 s before the last one, 6.000000000"
         );
-        // A bag of 3 s played in a loop goes back 3 s each time round.
-        assert!(in_order(Some(5 * s), 2 * s).is_ok());
+        // A bag played in a loop goes back to its start, however short it is.
+        assert!(stamps.check(5 * s).is_ok());
+        stamps.posed(5 * s);
+        stamps.posed(5 * s + s / 2);
+        assert!(stamps.check(5 * s + s / 4).is_err());
+        // A generator restarted: far back (or on, later).
+        stamps.posed(7 * s);
+        assert!(stamps.check(5 * s + s / 2 + 1).is_ok());
     }
 }

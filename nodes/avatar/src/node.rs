@@ -15,7 +15,7 @@ use anyhow::{Context as _, Result};
 use futures::{FutureExt as _, StreamExt};
 use nalgebra::Isometry3;
 
-use crate::avatar::{in_order, Avatar};
+use crate::avatar::{Avatar, Stamps};
 use crate::body::{assets_dir, Body, Resolution};
 use crate::deform::{Deformer, Method, DEFAULT_TARGET_WEIGHT};
 use crate::ros;
@@ -162,7 +162,7 @@ pub async fn configure(mut node: Node) -> Result<Active> {
         last_marker: None,
         topology_sent: false,
         early: VecDeque::new(),
-        last_stamp: None,
+        stamps: Stamps::default(),
         avatar,
         texture,
         colors,
@@ -197,8 +197,7 @@ struct Posing {
     /// Joint states that came before any robot_description, posed once one comes: over a
     /// lossy network the latched URDF (many fragments) can arrive after the first frames.
     early: VecDeque<JointState>,
-    /// The stamp of the last joint state posed (ns).
-    last_stamp: Option<i64>,
+    stamps: Stamps,
 }
 
 const TOPOLOGY_ID: u32 = 1;
@@ -274,7 +273,9 @@ impl Posing {
             frame_id: world,
         };
         let stamp = state.header.stamp.as_nanos();
-        let posed = in_order(self.last_stamp, stamp)
+        let posed = self
+            .stamps
+            .check(stamp)
             .and_then(|()| self.avatar.pose(&state.name, &state.position, &root));
         let deformed = match posed {
             Ok(d) => d.to_vec(),
@@ -283,7 +284,7 @@ impl Posing {
                 return Ok(());
             }
         };
-        self.last_stamp = Some(stamp);
+        self.stamps.posed(stamp);
         let body = &self.avatar.body;
         if !self.topology_sent {
             let topology = ros::topology(body, self.texture.as_ref(), TOPOLOGY_ID, header.clone());

@@ -56,7 +56,12 @@ pub fn soak(s: &Soak) -> Result<String> {
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    let nodes = node_processes(launcher.id())?;
+    let nodes: BTreeMap<String, u32> = a2v_graph::launcher::launched_processes(launcher.id())
+        .into_iter()
+        .collect();
+    if nodes.is_empty() {
+        bail!("no node processes under the launcher {}", launcher.id());
+    }
     let total = Duration::from_secs_f64(s.minutes * 60.0);
     let (t0, mut samples) = (Instant::now(), BTreeMap::<String, Samples>::new());
     let mut next = t0;
@@ -67,12 +72,13 @@ pub fn soak(s: &Soak) -> Result<String> {
                 samples.entry(name.clone()).or_default().push((t, rss, cpu));
             }
         }
-        let done = t0.elapsed().as_secs_f64() / total.as_secs_f64();
+        let done = (t / total.as_secs_f64()).min(1.0);
         eprint!(
-            "\r[soak] {:>5.1} of {:.0} min ({:>3.0} %)",
+            "\r[soak] {:>5.1} of {:.0} min ({:>3.0} %), {:.1} min left",
             t / 60.0,
             s.minutes,
-            (done * 100.0).min(100.0)
+            done * 100.0,
+            (total.as_secs_f64() - t).max(0.0) / 60.0
         );
         next += s.interval;
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
@@ -85,33 +91,6 @@ pub fn soak(s: &Soak) -> Result<String> {
     write_csv(&s.out.join("soak.csv"), &samples)?;
     let frames = frames(&said(), &s.out.join("run/bag"), length * ACTIONS)?;
     Ok(report(s, &samples, &frames))
-}
-
-/// The launched node processes, `a2v run EXEC` children of the launcher, by EXEC.
-fn node_processes(launcher: u32) -> Result<BTreeMap<String, u32>> {
-    let mut nodes = BTreeMap::new();
-    for entry in std::fs::read_dir("/proc")?.flatten() {
-        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let stat = std::fs::read_to_string(entry.path().join("stat")).unwrap_or_default();
-        let parent = stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
-            .and_then(|p| p.parse::<u32>().ok());
-        let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
-        let args: Vec<String> = cmdline
-            .split(|&b| b == 0)
-            .map(|a| String::from_utf8_lossy(a).into_owned())
-            .collect();
-        if parent == Some(launcher) && args.get(1).is_some_and(|a| a == "run") {
-            nodes.insert(args[2].clone(), pid);
-        }
-    }
-    if nodes.is_empty() {
-        bail!("no node processes under the launcher {launcher}");
-    }
-    Ok(nodes)
 }
 
 fn rss_bytes(pid: u32) -> Result<u64> {

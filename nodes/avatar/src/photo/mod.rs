@@ -36,29 +36,30 @@ pub struct Photo {
     pub notes: Vec<String>,
 }
 
+/// A photo's pixels from its file's bytes, in any format the image crate reads; its size is
+/// checked from the header first, so a photo too large is refused before its pixels take
+/// memory.
+pub fn decode(bytes: &[u8]) -> Result<image::DynamicImage> {
+    let reader = || image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format();
+    let undecodable = "cannot decode it as an image";
+    let (w, h) = reader()?.into_dimensions().context(undecodable)?;
+    if w.max(h) > MAX_SIDE {
+        bail!("it is {w}×{h}: too large (at most {MAX_SIDE} pixels a side); scale it down");
+    }
+    if w.max(h) < MIN_PERSON_PIXELS {
+        bail!("it is {w}×{h}: too small (the person must be at least {MIN_PERSON_PIXELS} pixels tall)");
+    }
+    reader()?.decode().context(undecodable)
+}
+
 impl Photo {
     /// Decodes `path` and finds its person; the mask comes from `mask` (white = person), else
     /// the alpha channel when it has any transparency, else MediaPipe's.
     pub fn load(path: &Path, mask: Option<&Path>) -> Result<Self> {
-        let reader = || {
-            image::ImageReader::open(path)
-                .with_context(|| format!("cannot open {}", path.display()))?
-                .with_guessed_format()
-                .with_context(|| format!("cannot read {}", path.display()))
-        };
-        let undecodable = || format!("cannot decode {} as an image", path.display());
-        // The header first: a photo too large is refused before its pixels take memory.
-        let (w, h) = reader()?.into_dimensions().with_context(undecodable)?;
-        if w.max(h) > MAX_SIDE {
-            bail!(
-                "{} is {w}×{h}: too large (at most {MAX_SIDE} pixels a side); scale it down",
-                path.display()
-            );
-        }
-        let decoded = reader()?.decode().with_context(undecodable)?;
-        if w.max(h) < MIN_PERSON_PIXELS {
-            bail!("{} is {w}×{h}: too small (the person must be at least {MIN_PERSON_PIXELS} pixels tall)", path.display());
-        }
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot open {}", path.display()))?;
+        let decoded = decode(&bytes).with_context(|| path.display().to_string())?;
+        let (w, h) = (decoded.width(), decoded.height());
         let rgba = decoded.to_rgba8();
         let image = decoded.to_rgb8();
         let given: Option<Vec<bool>> = match mask {

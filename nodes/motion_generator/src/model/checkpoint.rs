@@ -119,7 +119,7 @@ pub(crate) fn from_bytes(meta: &str, weights: &[u8]) -> Result<Trained> {
 
 /// Copies every variable of `vs` from a safetensors buffer of f32 tensors (tch reads safetensors
 /// only from files).
-fn fill_from_safetensors(vs: &nn::VarStore, bytes: &[u8]) -> Result<()> {
+pub fn fill_from_safetensors(vs: &nn::VarStore, bytes: &[u8]) -> Result<()> {
     #[derive(Deserialize)]
     struct Entry {
         dtype: String,
