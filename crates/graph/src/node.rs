@@ -61,7 +61,7 @@ pub struct Node {
     throttle: std::sync::Mutex<crate::logging::Throttle>,
 }
 
-/// How often [`Node::warn_throttled`] lets one call site speak.
+/// How often [`Node::warn_throttled`] lets each kind of warning from one call site through.
 pub const WARN_PERIOD: std::time::Duration = std::time::Duration::from_secs(5);
 
 impl Node {
