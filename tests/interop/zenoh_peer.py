@@ -74,8 +74,13 @@ if mode == 'listen':
     subscription = session.liveliness().declare_token(
         f'@ros2_lv/{domain}/{zid}/0/1/MS/%/%/zenoh_listener/{mangled}/{dds_type}/{type_hash}/{qos}')
     print(json.dumps({'tokens': wait_for('MP')}), flush=True)
-    for _ in range(count):
-        sample = subscriber.recv()
+    deadline = time.time() + 30
+    for received in range(count):
+        # Bounded, so that a lost sample fails the test instead of hanging it.
+        while (sample := subscriber.try_recv()) is None:
+            if time.time() > deadline:
+                sys.exit(f'{received} of {count} samples on {topic} in 30 s')
+            time.sleep(0.002)
         attachment = bytes(sample.attachment.to_bytes())
         if len(attachment) != 33 or attachment[16] != 16:
             sys.exit(f'attachment of {len(attachment)} bytes: {attachment.hex()}')
