@@ -63,7 +63,10 @@ fn peer(args: &[&str]) -> (Child, BufReader<ChildStdout>) {
 fn next_json(out: &mut BufReader<ChildStdout>) -> serde_json::Value {
     let mut line = String::new();
     out.read_line(&mut line).unwrap();
-    assert!(!line.is_empty(), "the Zenoh peer ended before its next line (see its stderr)");
+    assert!(
+        !line.is_empty(),
+        "the Zenoh peer ended before its next line (see its stderr)"
+    );
     serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line:?}"))
 }
 
