@@ -5,7 +5,6 @@
 mod common;
 
 use std::fs::File;
-use std::io::Write as _;
 use std::time::Duration;
 
 use a2v_kinematics::{urdf, Skeleton};
@@ -105,19 +104,7 @@ fn the_avatar_drops_bad_joint_states_from_a_cyclone_publisher_says_why_once_and_
     let text = text
         .replace(&format!("\"{NAN}\""), "NaN")
         .replace(&format!("\"{INFINITY}\""), "Infinity");
-    let mut publisher = python_command("cyclone_peer.py", domain)
-        .args(["pub", "--timeout", "30"])
-        .stdin(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    publisher
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let published = wait_output(publisher, limit);
+    let published = cyclone_publish(domain, &text, Duration::from_secs(30));
     assert!(
         published.status.success(),
         "publisher: {}",
@@ -191,16 +178,7 @@ fn a_50_mb_image_from_a_cyclone_publisher_is_recorded_whole_and_the_next_one_too
             "step": side * 3, "data": {"pattern": len}}})
     };
     let lines = format!("{}\n{}\n{}\n", image(1, 16), image(2, 4096), image(3, 16));
-    let mut publisher = python_command("cyclone_peer.py", domain)
-        .args(["pub", "--timeout", "60"])
-        .stdin(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = publisher.stdin.take().unwrap();
-    stdin.write_all(lines.as_bytes()).unwrap();
-    drop(stdin);
-    let published = wait_output(publisher, Duration::from_secs(90));
+    let published = cyclone_publish(domain, &lines, Duration::from_secs(60));
     assert!(
         published.status.success(),
         "publisher: {}",

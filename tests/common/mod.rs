@@ -243,6 +243,21 @@ pub fn cyclone_subscriber(
     (child, out)
 }
 
+/// Publishes `lines` (JSON lines, as tests/interop/cyclone_peer.py `pub` reads them) from a
+/// Cyclone DDS peer on `domain`, and waits until every reader has acknowledged them.
+pub fn cyclone_publish(domain_id: u16, lines: &str, limit: Duration) -> Output {
+    let mut publisher = python_command("cyclone_peer.py", domain_id)
+        .args(["pub", "--timeout", &limit.as_secs().to_string()])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = publisher.stdin.take().unwrap();
+    std::io::Write::write_all(&mut stdin, lines.as_bytes()).unwrap();
+    drop(stdin);
+    wait_output(publisher, limit + Duration::from_secs(30))
+}
+
 pub fn received(
     out: BufReader<std::process::ChildStdout>,
     mut child: Child,
