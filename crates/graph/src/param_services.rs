@@ -330,9 +330,21 @@ mod tests {
                 qos,
             )
             .unwrap();
-        tokio::time::timeout(Duration::from_secs(20), client.wait_for_service(asker))
-            .await
-            .expect("the service is discovered");
+        // ros2-client tells a waiting client of a match through a channel of 8 that drops what
+        // does not fit, so under load the one event it waits for can be lost and the wait never
+        // ends; each new wait looks at the matches made so far first.
+        let mut discovered = false;
+        for _ in 0..10 {
+            let wait = client.wait_for_service(asker);
+            if tokio::time::timeout(Duration::from_secs(2), wait)
+                .await
+                .is_ok()
+            {
+                discovered = true;
+                break;
+            }
+        }
+        assert!(discovered, "the service is not discovered in 20 s");
         // wait_for_service sees the match from our side only; a reply the server sends before
         // its own writer has matched our reader is lost (both volatile), as CI once met under
         // load: ask again, as a ROS 2 client whose call times out does.

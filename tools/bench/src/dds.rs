@@ -33,6 +33,20 @@ impl StreamSpec {
     pub fn count(&self) -> usize {
         (self.rate * self.seconds).round() as usize
     }
+    /// `SIZExSTREAMSxHZ`, as `--streams` takes it: `1024x1x30`.
+    pub fn parse_shape(text: &str) -> Result<(u32, usize, f64), String> {
+        let parts: Vec<&str> = text.split('x').collect();
+        let bad = || format!("{text:?} is not SIZExSTREAMSxHZ (e.g. 1024x1x30)");
+        let [size, streams, rate] = parts[..] else {
+            return Err(bad());
+        };
+        match (size.parse(), streams.parse(), rate.parse::<f64>()) {
+            (Ok(size), Ok(streams), Ok(rate)) if streams > 0 && rate > 0.0 => {
+                Ok((size, streams, rate))
+            }
+            _ => Err(bad()),
+        }
+    }
     fn bytes(&self) -> usize {
         (self.size * self.size * 3) as usize
     }
@@ -445,8 +459,16 @@ fn cyclone_publish(repo: &Path, domain: u16, spec: StreamSpec) -> Result<()> {
     Ok(())
 }
 
-pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<Outcome>> {
-    const PATHS: usize = 10;
+/// Runs each of `specs` over every path whose name contains one of `paths` (every path if
+/// none), printing a row as each ends.
+pub async fn dds(
+    repo: &Path,
+    specs: &[StreamSpec],
+    paths: &[String],
+    keys: &Keys,
+) -> Result<Vec<Outcome>> {
+    const PATHS: usize = 11;
+    let wanted = |path: &str| paths.is_empty() || paths.iter().any(|p| path.contains(p.as_str()));
     let mut outcomes = Vec::new();
     for (n, spec) in specs.iter().enumerate() {
         let spec = *spec;
@@ -464,59 +486,71 @@ pub async fn dds(repo: &Path, specs: &[StreamSpec], keys: &Keys) -> Result<Vec<O
                 udp_drops: Some(drops - std::mem::replace(&mut drops_before, drops)),
             };
             println!("{}", outcome.row());
+            std::io::stdout().flush().ok();
             outcomes.push(outcome);
         };
+        let secured = |on: bool| on.then_some(keys);
 
-        for (d, secured) in [(0, None), (6, Some(keys))] {
-            let sub = tokio::spawn(receive_ours(domain + d, spec, ours_limit, secured.cloned()));
-            publish_ours(domain + d, spec, secured).await?;
-            let path = if secured.is_some() {
-                "ours → ours, SROS2"
-            } else {
-                "ours → ours"
-            };
-            measured(path, sub.await??);
+        for (d, path, on) in [(0, "ours → ours", false), (6, "ours → ours, SROS2", true)] {
+            if wanted(path) {
+                let sub = tokio::spawn(receive_ours(
+                    domain + d,
+                    spec,
+                    ours_limit,
+                    secured(on).cloned(),
+                ));
+                publish_ours(domain + d, spec, secured(on)).await?;
+                measured(path, sub.await??);
+            }
         }
 
-        let (child, out) = cyclone_sub(repo, domain + 1, spec)?;
-        publish_ours(domain + 1, spec, None).await?;
-        let got = tokio::task::spawn_blocking(move || python_result(child, out, spec)).await??;
-        measured("ours → Cyclone", got);
-
-        let (child, out) = cyclone_sub(repo, domain + 2, spec)?;
-        cyclone_publish(repo, domain + 2, spec)?;
-        measured("Cyclone → Cyclone", python_result(child, out, spec)?);
-
-        for (d, secured) in [(3, None), (7, Some(keys))] {
-            let (child, out) = fastdds_sub(domain + d, spec, secured, false)?;
-            publish_ours(domain + d, spec, secured).await?;
+        if wanted("ours → Cyclone") {
+            let (child, out) = cyclone_sub(repo, domain + 1, spec)?;
+            publish_ours(domain + 1, spec, None).await?;
             let got =
-                tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
-            let path = if secured.is_some() {
-                "ours → Fast DDS, SROS2"
-            } else {
-                "ours → Fast DDS"
-            };
-            measured(path, got);
+                tokio::task::spawn_blocking(move || python_result(child, out, spec)).await??;
+            measured("ours → Cyclone", got);
         }
 
-        let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit, None));
-        tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None, false))
-            .await??;
-        measured("Fast DDS → ours", sub.await??);
+        if wanted("Cyclone → Cyclone") {
+            let (child, out) = cyclone_sub(repo, domain + 2, spec)?;
+            cyclone_publish(repo, domain + 2, spec)?;
+            measured("Cyclone → Cyclone", python_result(child, out, spec)?);
+        }
+
+        for (d, path, on) in [
+            (3, "ours → Fast DDS", false),
+            (7, "ours → Fast DDS, SROS2", true),
+        ] {
+            if wanted(path) {
+                let (child, out) = fastdds_sub(domain + d, spec, secured(on), false)?;
+                publish_ours(domain + d, spec, secured(on)).await?;
+                let got =
+                    tokio::task::spawn_blocking(move || fastdds_result(child, out, spec)).await??;
+                measured(path, got);
+            }
+        }
+
+        if wanted("Fast DDS → ours") {
+            let sub = tokio::spawn(receive_ours(domain + 4, spec, ours_limit, None));
+            tokio::task::spawn_blocking(move || fastdds_publish(domain + 4, spec, None, false))
+                .await??;
+            measured("Fast DDS → ours", sub.await??);
+        }
 
         // Over UDP alone too: the baseline for ours → Fast DDS, which cannot share memory.
-        for (d, secured, udp) in [(5, None, false), (9, None, true), (8, Some(keys), false)] {
-            let (child, out) = fastdds_sub(domain + d, spec, secured, udp)?;
-            fastdds_publish(domain + d, spec, secured, udp)?;
-            let path = match (secured, udp) {
-                (Some(_), _) => "Fast DDS → Fast DDS, SROS2",
-                (None, true) => "Fast DDS → Fast DDS, UDPv4 only",
-                (None, false) => "Fast DDS → Fast DDS",
-            };
-            measured(path, fastdds_result(child, out, spec)?);
+        for (d, path, on, udp) in [
+            (5, "Fast DDS → Fast DDS", false, false),
+            (9, "Fast DDS → Fast DDS, UDPv4 only", false, true),
+            (8, "Fast DDS → Fast DDS, SROS2", true, false),
+            (10, "Fast DDS → Fast DDS, SROS2, UDPv4 only", true, true),
+        ] {
+            if wanted(path) {
+                let (child, out) = fastdds_sub(domain + d, spec, secured(on), udp)?;
+                fastdds_publish(domain + d, spec, secured(on), udp)?;
+                measured(path, fastdds_result(child, out, spec)?);
+            }
         }
-        std::io::stdout().flush()?;
     }
     Ok(outcomes)
 }

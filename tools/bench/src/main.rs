@@ -43,6 +43,12 @@ enum Command {
         /// Spread our streams evenly over each period instead of publishing them together.
         #[arg(long)]
         stagger: bool,
+        /// Only the paths whose name contains this (e.g. "ours → Fast DDS"); repeatable.
+        #[arg(long = "path")]
+        paths: Vec<String>,
+        /// Only these streams, SIZExSTREAMSxHZ (e.g. 1024x1x30); repeatable.
+        #[arg(long = "streams", value_parser = dds::StreamSpec::parse_shape)]
+        shapes: Vec<(u32, usize, f64)>,
     },
     /// The same image streams over Zenoh (rmw_zenoh's format): ours and eclipse-zenoh, each way.
     Zenoh {
@@ -246,23 +252,29 @@ fn main() {
 
 async fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Dds { seconds, stagger } => {
+        Command::Dds {
+            seconds,
+            stagger,
+            paths,
+            mut shapes,
+        } => {
             let repo = std::env::current_dir()?;
-            let spec = |size, streams, rate| dds::StreamSpec {
-                size,
-                streams,
-                rate,
-                seconds,
-                stagger,
-            };
+            if shapes.is_empty() {
+                shapes = vec![(512, 4, 30.0), (512, 1, 120.0), (1024, 1, 30.0)];
+            }
+            let specs: Vec<_> = shapes
+                .into_iter()
+                .map(|(size, streams, rate)| dds::StreamSpec {
+                    size,
+                    streams,
+                    rate,
+                    seconds,
+                    stagger,
+                })
+                .collect();
             let keys = dds::Keys::make(&std::env::temp_dir().join("a2v-bench-keystore"))?;
             println!("{}", dds::DDS_HEADER);
-            dds::dds(
-                &repo,
-                &[spec(512, 4, 30.0), spec(512, 1, 120.0), spec(1024, 1, 30.0)],
-                &keys,
-            )
-            .await?;
+            dds::dds(&repo, &specs, &paths, &keys).await?;
             Ok(())
         }
         Command::Zenoh { seconds } => {

@@ -297,6 +297,16 @@ impl FragmentAssembler {
     }
   }
 
+  #[cfg(test)]
+  pub fn assemblies(&self) -> usize {
+    self.assembly_buffers.len()
+  }
+
+  /// Drops the assembly of each sample `had` says is no longer needed.
+  pub fn discard(&mut self, had: impl Fn(SequenceNumber) -> bool) {
+    self.assembly_buffers.retain(|&sn, _| !had(sn));
+  }
+
   pub fn garbage_collect_before(&mut self, expire_before: Timestamp) {
     self.assembly_buffers.retain(|sn, ab| {
       let retain = ab.modified_time >= expire_before;

@@ -633,6 +633,19 @@ impl Reader {
       write_options_b = write_options_b.related_sample_identity(related_sample_identity);
     }
 
+    // A repeat of a sample already had (a repair that crossed the sample's completion) would
+    // open an assembly buffer that never completes, and enough of those crowd out, at
+    // MAX_ASSEMBLY_BUFFERS, the buffer of the very sample the reader waits for.
+    if !self.like_stateless
+      && self.my_guid.entity_id != EntityId::SPDP_BUILTIN_PARTICIPANT_READER
+      && self
+        .matched_writer(writer_guid)
+        .is_some_and(|wp| wp.should_ignore_change(seq_num))
+    {
+      trace!("DATAFRAG of {seq_num:?}, a sample already had");
+      return;
+    }
+
     // Feed to fragment assembler ...
     let writer_seq_num = datafrag.writer_sn; // for borrow checker
     let completed_dds_data = self
@@ -678,12 +691,17 @@ impl Reader {
 
       let expire_before = now - FRAGMENT_ASSEMBLY_TIMEOUT;
 
+      let matched_writers = &self.matched_writers;
       self
         .fragment_assemblers
         .iter_mut()
         .for_each(|(writer, fa)| {
           debug!("AssemblyBuffer GC writer {writer:?}");
           fa.garbage_collect_before(expire_before);
+          // Samples had meanwhile in whole, or given up on by the writer (GAP).
+          if let Some(wp) = matched_writers.get(writer) {
+            fa.discard(|sn| wp.should_ignore_change(sn));
+          }
         });
     } else {
       trace!("Not yet AssemblyBuffer GC time.");
@@ -1494,6 +1512,77 @@ mod tests {
     QosPolicyBuilder,
   };
   use super::*;
+
+  // A DATAFRAG of a sample the reader already has (a repair that crossed the sample's
+  // completion) opens no assembly buffer: such buffers never complete, and enough of them
+  // crowded out the buffer of the sample being waited for, so that a reliable stream stalled.
+  #[test]
+  fn a_fragment_of_a_sample_already_had_is_dropped() {
+    let dds_cache = Arc::new(RwLock::new(DDSCache::new()));
+    let qos_policy = QosPolicies::qos_none();
+    let topic_cache_handle = dds_cache.write().unwrap().add_new_topic(
+      "frags".to_string(),
+      TypeDesc::new("test_type".to_string()),
+      &qos_policy,
+    );
+    let (notification_sender, notification_receiver) = crate::mio_source::notification_channel(100);
+    let (_event_source, poll_event_sender) = mio_source::make_poll_channel().unwrap();
+    let (status_sender, _status) = sync_status_channel::<DataReaderStatus>(4).unwrap();
+    let (participant_status_sender, _participant_status) = sync_status_channel(16).unwrap();
+    let (_command_sender, data_reader_command_receiver) =
+      wake_channel::<ReaderCommand>(10, &LoopWaker::new());
+    let reader_guid = GUID::dummy_test_guid(EntityKind::READER_NO_KEY_USER_DEFINED);
+    let mut reader = Reader::new(
+      ReaderIngredients {
+        guid: reader_guid,
+        notification_sender,
+        status_sender,
+        topic_name: "frags".to_string(),
+        topic_cache_handle,
+        like_stateless: false,
+        qos_policy,
+        data_reader_command_receiver,
+        data_reader_waker: Arc::new(Mutex::new(None)),
+        poll_event_sender,
+        security_plugins: None,
+        discovery_notify: None,
+      },
+      Rc::new(UDPSender::new(0).unwrap()),
+      new_shared_timer(),
+      participant_status_sender,
+    );
+    let writer_guid = GUID::dummy_test_guid(EntityKind::WRITER_NO_KEY_USER_DEFINED);
+    let mr_state = MessageReceiverState {
+      source_guid_prefix: writer_guid.prefix,
+      ..Default::default()
+    };
+    reader.matched_writer_add(
+      writer_guid,
+      EntityId::UNKNOWN,
+      vec![],
+      vec![],
+      &QosPolicies::qos_none(),
+    );
+    // A CDR_LE sample of 8 bytes in two fragments of 4.
+    let fragment = |n: u32, bytes: [u8; 4]| DataFrag {
+      reader_id: reader_guid.entity_id,
+      writer_id: writer_guid.entity_id,
+      writer_sn: SequenceNumber::new(1),
+      fragment_starting_num: FragmentNumber::new(n),
+      fragments_in_submessage: 1,
+      fragment_size: 4,
+      data_size: 8,
+      serialized_payload: bytes::Bytes::copy_from_slice(&bytes),
+      ..DataFrag::default()
+    };
+    let flags = BitFlags::<DATAFRAG_Flags>::empty();
+    reader.handle_datafrag_msg(&fragment(1, [0, 1, 0, 0]), flags, &mr_state);
+    reader.handle_datafrag_msg(&fragment(2, [1, 2, 3, 4]), flags, &mr_state);
+    assert!(notification_receiver.try_recv().is_ok(), "the sample was not delivered");
+
+    reader.handle_datafrag_msg(&fragment(1, [0, 1, 0, 0]), flags, &mr_state);
+    assert_eq!(reader.fragment_assemblers[&writer_guid].assemblies(), 0);
+  }
 
   #[test]
   fn reader_sends_notification_when_receiving_data() {

@@ -135,6 +135,8 @@ pub(crate) enum TimedEvent {
 struct Pacer {
   tokens: f64,
   last: std::time::Instant,
+  /// Bytes per second: `PACING_BYTES_PER_SECOND`, but in tests.
+  rate: f64,
 }
 
 impl Pacer {
@@ -143,7 +145,7 @@ impl Pacer {
     let capacity = PACING_BURST_BYTES as f64;
     let now = std::time::Instant::now();
     self.tokens = (self.tokens
-      + now.duration_since(self.last).as_secs_f64() * PACING_BYTES_PER_SECOND)
+      + now.duration_since(self.last).as_secs_f64() * self.rate)
       .min(capacity);
     self.last = now;
     // A datagram larger than the bucket goes once the bucket is full.
@@ -153,7 +155,7 @@ impl Pacer {
       None
     } else {
       Some(std::time::Duration::from_secs_f64(
-        (needed - self.tokens) / PACING_BYTES_PER_SECOND,
+        (needed - self.tokens) / self.rate,
       ))
     }
   }
@@ -165,6 +167,7 @@ thread_local! {
   static PACER: std::cell::RefCell<Pacer> = std::cell::RefCell::new(Pacer {
     tokens: PACING_BURST_BYTES as f64,
     last: std::time::Instant::now(),
+    rate: PACING_BYTES_PER_SECOND,
   });
 }
 
@@ -596,6 +599,12 @@ impl Writer {
           // The pacer held the rest back: go on as soon as it lets them go.
           let after = paced.unwrap_or_else(|| self.repair_interval());
           self.schedule_repair_frags(reader_guid, after);
+        } else {
+          // A NACK_FRAG asks for 256 fragments at most, 344 KB of a sample, so a large sample
+          // that lost fragments all through takes several rounds. Without a heartbeat the
+          // reader asks for the next ones only when the next sample's heartbeat or the
+          // periodic one comes (33 ms at 30 Hz, up to 100 ms): ask it now.
+          self.send_heartbeat_to(reader_guid);
         }
       } // SendRepairFrags
       TimedEvent::ResumePush => {
@@ -806,7 +815,7 @@ impl Writer {
       builder = builder.heartbeat_msg(
         self.entity_id(),
         self.send_buffer.first_change_sequence_number(),
-        self.send_buffer.last_change_sequence_number(),
+        last_seq,
         self.next_heartbeat_count(),
         self.endianness,
         EntityId::UNKNOWN, // to all readers
@@ -1151,7 +1160,7 @@ impl Writer {
     );
 
     let first_change = self.send_buffer.first_change_sequence_number();
-    let last_change = self.send_buffer.last_change_sequence_number();
+    let last_change = self.sent_up_to();
 
     if self
       .readers
@@ -1168,7 +1177,7 @@ impl Writer {
         .heartbeat_msg(
           self.entity_id(), // from Writer
           self.send_buffer.first_change_sequence_number(),
-          self.send_buffer.last_change_sequence_number(),
+          last_change,
           self.next_heartbeat_count(),
           self.endianness,
           EntityId::UNKNOWN, // to Reader
@@ -1211,6 +1220,53 @@ impl Writer {
     }
   }
 
+  /// The last sample whose first transmission is complete: what heartbeats announce and
+  /// ACKNACKs may ask for again. A reader told of a sample still going out asks for the
+  /// fragments on their way (Fast DDS 2.9 does), and they would go out twice.
+  fn sent_up_to(&self) -> SequenceNumber {
+    min(self.last_sent, self.send_buffer.last_change_sequence_number())
+  }
+
+  /// `sent_up_to`, counting `sample` too: for the heartbeat that follows it.
+  fn sent_with(&self, sample: SequenceNumber) -> SequenceNumber {
+    min(
+      max(self.last_sent, sample),
+      self.send_buffer.last_change_sequence_number(),
+    )
+  }
+
+  /// A HEARTBEAT to one reader, for the samples whose first transmission is complete (a
+  /// reader told of one still going out would ask for the fragments on their way).
+  fn send_heartbeat_to(&self, reader_guid: GUID) {
+    let first = self.send_buffer.first_change_sequence_number();
+    let last = self.sent_up_to();
+    let Some(reader_proxy) = self.readers.get(&reader_guid) else {
+      return;
+    };
+    if last < first || last < reader_proxy.all_acked_before {
+      return;
+    }
+    let final_flag = false; // the reader answers with ACKNACK and NACK_FRAGs
+    let liveliness_flag = false;
+    let hb_message = MessageBuilder::new()
+      .heartbeat_msg(
+        self.entity_id(),
+        first,
+        last,
+        self.next_heartbeat_count(),
+        self.endianness,
+        reader_guid.entity_id,
+        final_flag,
+        liveliness_flag,
+      )
+      .add_header_and_build(self.my_guid.prefix);
+    self.send_control_to_readers(
+      DeliveryMode::Unicast,
+      hb_message,
+      &mut std::iter::once(reader_proxy),
+    );
+  }
+
   /// When receiving an ACKNACK Message indicating a Reader is missing some data
   /// samples, the Writer must respond by either sending the missing data
   /// samples, sending a GAP message when the sample is not relevant, or
@@ -1235,6 +1291,7 @@ impl Writer {
       AckSubmessage::AckNack(ref an) => {
         // Update the ReaderProxy
         let last_seq = self.send_buffer.last_change_sequence_number(); // to avoid borrow problems
+        let sent_up_to = self.sent_up_to();
 
         // sanity check requested sequence numbers
         if let Some(0) = an.reader_sn_state.iter().next().map(i64::from) {
@@ -1314,13 +1371,16 @@ impl Writer {
             }
           }
 
-          // if we cannot send more data, we are done.
-          // This is to prevent empty "repair data" messages from being sent.
-          if reader_proxy.all_acked_before > last_seq {
-            reader_proxy.repair_mode = false;
-          } else {
+          // Repair what was asked for of the samples sent whole; one still going out is on
+          // its way. This also keeps "repair data" messages from going out empty.
+          if reader_proxy
+            .first_unsent_change()
+            .is_some_and(|sn| sn <= sent_up_to)
+          {
             reader_proxy.repair_mode = true;
             start_repair = true;
+          } else {
+            reader_proxy.repair_mode = false;
           }
         } // if have reader_proxy
 
@@ -1380,6 +1440,7 @@ impl Writer {
       AckSubmessage::NackFrag(ref nackfrag) => {
         // NackFrag is negative acknowledgement only, i.e. requesting missing fragments.
         let reader_guid = GUID::new(reader_guid_prefix, nackfrag.reader_id);
+        let sent_up_to = self.sent_up_to();
         let Some(reader_proxy) = self.lookup_reader_proxy_mut(reader_guid) else {
           return;
         };
@@ -1392,6 +1453,10 @@ impl Writer {
           return;
         }
         reader_proxy.last_nackfrag_count = Some(nackfrag.count);
+        if nackfrag.writer_sn > sent_up_to {
+          // Still going out; the heartbeat after it tells the reader to ask again.
+          return;
+        }
         reader_proxy.mark_frags_requested(nackfrag.writer_sn, &nackfrag.fragment_number_state);
         self.schedule_repair_frags(reader_guid, self.nackfrag_response_delay);
       }
@@ -1507,8 +1572,11 @@ impl Writer {
     let mut pending_gap_sent = false;
     let mut round_bytes = 0;
 
+    // A sample still going out is on its way, not for repair.
+    let sent_up_to = self.sent_up_to();
+    let repairable = |rp: &RtpsReaderProxy| rp.first_unsent_change().filter(|&sn| sn <= sent_up_to);
     while round_bytes < REPAIR_BATCH_MAX_BYTES {
-      let Some(unsent_sn) = reader_proxy.first_unsent_change() else {
+      let Some(unsent_sn) = repairable(reader_proxy) else {
         break;
       };
       let first_available = self.send_buffer.first_change_sequence_number();
@@ -1610,7 +1678,7 @@ impl Writer {
     }
 
     self.flush_repair_datagram(&mut datagram, reader_proxy);
-    if reader_proxy.first_unsent_change().is_none() {
+    if repairable(reader_proxy).is_none() {
       reader_proxy.repair_mode = false;
     }
   } // fn
@@ -2120,7 +2188,7 @@ impl Writer {
           if self.is_reliable() && !self.like_stateless {
             let new_reader_guid = reader_proxy.remote_reader_guid;
             let first = self.send_buffer.first_change_sequence_number();
-            let last = self.send_buffer.last_change_sequence_number();
+            let last = self.sent_up_to();
             let hb_message = MessageBuilder::new()
               .ts_msg(self.endianness, Some(Timestamp::now()))
               .heartbeat_msg(
@@ -2623,7 +2691,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
                 .heartbeat_msg(
                   writer.entity_id(), // from Writer
                   writer.send_buffer.first_change_sequence_number(),
-                  writer.send_buffer.last_change_sequence_number(),
+                  writer.sent_with(cc.sequence_number),
                   writer.next_heartbeat_count(),
                   writer.endianness,
                   reader_entity_id, // to Reader
@@ -2681,7 +2749,7 @@ impl<'a> Iterator for FragmentationIter<'a> {
           message_builder = message_builder.heartbeat_msg(
             writer.entity_id(),
             writer.send_buffer.first_change_sequence_number(),
-            writer.send_buffer.last_change_sequence_number(),
+            writer.sent_with(cc.sequence_number),
             writer.next_heartbeat_count(),
             writer.endianness,
             reader_entity_id, // to Reader
@@ -2720,6 +2788,7 @@ mod tests {
     let mut pacer = Pacer {
       tokens: PACING_BURST_BYTES as f64,
       last: std::time::Instant::now(),
+      rate: PACING_BYTES_PER_SECOND,
     };
     let datagram = 64 * 1024;
     let mut sent = 0;
@@ -2949,6 +3018,8 @@ mod tests {
           Rc::new(RefCell::new(InterfaceObservations::default())),
           Rc::from(Vec::<IfAddr>::new()),
         );
+        // The samples' first transmission is over, as when a reader asks for them again.
+        writer.last_sent = SequenceNumber::new(sample_count);
         let reader_guid = GUID::new(GuidPrefix::new(&[2; 12]), reader_id);
         let mut reader_proxy = RtpsReaderProxy::new(reader_guid, reader_qos.clone(), false);
         reader_proxy
@@ -3147,6 +3218,41 @@ mod tests {
         .all(|event| !matches!(event, TimedEvent::SendRepairFrags { .. })));
     }
 
+    // A sample still going out for the first time is not sent again for an ACKNACK or a
+    // NACK_FRAG that asks for it (Fast DDS 2.9 asks for what a heartbeat names): its first
+    // transmission is on its way, and the heartbeat after it lets the reader ask again.
+    #[test]
+    fn a_sample_still_going_out_is_not_repaired() {
+      let mut f = Fixture::user(5, 8, None);
+      f.writer.last_sent = SequenceNumber::new(3);
+      f.writer.nack_response_delay = StdDuration::ZERO;
+      f.ack_nack(1..=5, 1);
+      assert_eq!(f.repair_round(), 3, "samples 4 and 5 are still going out");
+      assert!(!f.reader_proxy().repair_mode);
+
+      let mut f = Fixture::user(2, 100_000, None);
+      f.writer.last_sent = SequenceNumber::new(1);
+      let requested: BTreeSet<FragmentNumber> = (1..=10).map(FragmentNumber::new).collect();
+      for (sample, count) in [(2, 1), (1, 2)] {
+        let nack_frag = NackFrag {
+          reader_id: f.reader_guid.entity_id,
+          writer_id: f.writer.my_guid.entity_id,
+          writer_sn: SequenceNumber::new(sample),
+          fragment_number_state: FragmentNumberSet::from_base_and_set(
+            FragmentNumber::new(1),
+            &requested,
+          ),
+          count,
+        };
+        f.writer
+          .handle_ack_nack(f.reader_guid.prefix, &AckSubmessage::NackFrag(nack_frag));
+      }
+      let asked: Vec<(SequenceNumber, FragmentNumber)> =
+        f.reader_proxy().frags_requested_iterator().collect();
+      assert_eq!(asked.len(), 10);
+      assert!(asked.iter().all(|(sn, _)| *sn == SequenceNumber::new(1)));
+    }
+
     // A repeated ACKNACK count is a copy and changes nothing; a new count does.
     #[test]
     fn duplicate_acknack_count_is_ignored() {
@@ -3189,11 +3295,14 @@ mod tests {
     // go (before the repair interval), until every requested fragment is out.
     #[test]
     fn repair_frags_are_paced_and_go_on_when_the_pacer_lets_them() {
+      // A full bucket refilled at 1 MB/s, so that a slow (unoptimised) round does not earn
+      // its way past the bucket as it goes, and a held datagram waits 1.5 ms at most.
       let full_bucket = || {
         PACER.with(|p| {
           *p.borrow_mut() = Pacer {
             tokens: PACING_BURST_BYTES as f64,
             last: Instant::now(),
+            rate: 1e6,
           }
         })
       };
