@@ -334,3 +334,112 @@ pub(crate) fn timeout_until(deadline: Option<Instant>, cap: Duration) -> Duratio
     None => cap,
   }
 }
+
+/// Wakes a poll at a deadline to the microsecond. epoll's own timeout counts whole
+/// milliseconds, rounded up, so a push the pacer holds back for 0.4 ms would wait a
+/// millisecond or more and the pacer's rate would never be reached (~110 of 160 MB/s on
+/// loopback). Elsewhere than Linux the alarm does nothing and the poll timeout rules.
+pub(crate) struct DeadlineAlarm {
+  #[cfg(target_os = "linux")]
+  timer: Option<nix::sys::timerfd::TimerFd>,
+  armed_for: Option<Instant>,
+}
+
+impl DeadlineAlarm {
+  /// An alarm whose ring is `token`'s readiness on `poll`. Without a timerfd (its
+  /// creation or registration failed) the poll timeout still wakes the loop, only later.
+  pub(crate) fn new(poll: &Poll, token: Token) -> Self {
+    #[cfg(target_os = "linux")]
+    {
+      use std::os::fd::{AsFd, AsRawFd};
+
+      use nix::sys::timerfd::{ClockId, TimerFd, TimerFlags};
+
+      let timer = TimerFd::new(
+        ClockId::CLOCK_MONOTONIC,
+        TimerFlags::TFD_NONBLOCK | TimerFlags::TFD_CLOEXEC,
+      )
+      .map_err(std::io::Error::from)
+      .and_then(|timer| {
+        let fd = timer.as_fd().as_raw_fd();
+        poll
+          .registry()
+          .register(&mut mio1::unix::SourceFd(&fd), token, mio1::Interest::READABLE)
+          .map(|()| timer)
+      })
+      .map_err(|e| log::warn!("DeadlineAlarm: no timerfd ({e}); timers wake to the millisecond"))
+      .ok();
+      Self {
+        timer,
+        armed_for: None,
+      }
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+      let _ = (poll, token);
+      Self { armed_for: None }
+    }
+  }
+
+  /// Sets the alarm to ring at `deadline`, unless it already does. A deadline already due
+  /// needs no alarm: the poll timeout is zero.
+  pub(crate) fn arm(&mut self, deadline: Option<Instant>) {
+    let Some(deadline) = deadline else { return };
+    let now = Instant::now();
+    if deadline <= now || self.armed_for == Some(deadline) {
+      return;
+    }
+    self.armed_for = Some(deadline);
+    #[cfg(target_os = "linux")]
+    if let Some(timer) = &self.timer {
+      use nix::sys::{
+        time::TimeSpec,
+        timerfd::{Expiration, TimerSetTimeFlags},
+      };
+      let delay = TimeSpec::from_duration(deadline - now);
+      if let Err(e) = timer.set(Expiration::OneShot(delay), TimerSetTimeFlags::empty()) {
+        log::debug!("DeadlineAlarm::arm: {e}");
+      }
+    }
+  }
+
+  /// The alarm rang: clear its readiness so that it can ring again.
+  pub(crate) fn rang(&mut self) {
+    self.armed_for = None;
+    #[cfg(target_os = "linux")]
+    if let Some(timer) = &self.timer {
+      // Non-blocking: reads the count of expiries, or fails with EAGAIN if there is none.
+      let _ = timer.wait();
+    }
+  }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+  use std::time::{Duration, Instant};
+
+  use mio1::{Events, Poll, Token};
+
+  use super::DeadlineAlarm;
+
+  // The alarm wakes the poll itself, well before a poll timeout that would otherwise rule,
+  // and rings again once cleared.
+  #[test]
+  fn the_alarm_wakes_the_poll_at_its_deadline_and_rings_again() {
+    let mut poll = Poll::new().unwrap();
+    let token = Token(7);
+    let mut alarm = DeadlineAlarm::new(&poll, token);
+    let mut events = Events::with_capacity(4);
+    for _ in 0..2 {
+      let deadline = Instant::now() + Duration::from_micros(300);
+      alarm.arm(Some(deadline));
+      poll.poll(&mut events, Some(Duration::from_secs(5))).unwrap();
+      assert!(
+        events.iter().any(|e| e.token() == token),
+        "the alarm did not ring"
+      );
+      assert!(Instant::now() >= deadline, "the alarm rang early");
+      alarm.rang();
+    }
+  }
+}

@@ -413,6 +413,10 @@ pub const DPEV_CACHE_CLEAN_TIMER_TOKEN: Token = Token(46 + PTB);
 // per-endpoint timers and the separate acknack/cache-clean timers.
 pub const DPEV_TIMER_TOKEN: Token = Token(47 + PTB);
 
+// The dp_event_loop's `DeadlineAlarm`: wakes the poll at the shared timer's next
+// deadline to the microsecond, where the poll timeout counts whole milliseconds.
+pub const DPEV_DEADLINE_ALARM_TOKEN: Token = Token(48 + PTB);
+
 pub const SECURE_DISCOVERY_PARTICIPANT_DATA_TOKEN: Token = Token(50 + PTB);
 // pub const DISCOVERY_PARTICIPANT_CLEANUP_TOKEN: Token = Token(51 + PTB);
 pub const SECURE_DISCOVERY_READER_DATA_TOKEN: Token = Token(53 + PTB);

@@ -30,8 +30,8 @@ use crate::{
     util::{local_interface_table, IfAddr, SpdpPeers},
   },
   polling::{
-    new_shared_timer, timeout_until, wake_channel, LoopWaker, ReadyReceiver, SharedTimer,
-    WakeReceiver, WakeSender,
+    new_shared_timer, timeout_until, wake_channel, DeadlineAlarm, LoopWaker, ReadyReceiver,
+    SharedTimer, WakeReceiver, WakeSender,
   },
   //qos::HasQoSPolicy,
   rtps::{
@@ -289,6 +289,8 @@ impl DPEventLoop {
     let mut readers_to_remove: Vec<GUID> = Vec::new();
     let mut writers_to_remove: Vec<GUID> = Vec::new();
 
+    let mut deadline_alarm = DeadlineAlarm::new(&ev_wrapper.poll, DPEV_DEADLINE_ALARM_TOKEN);
+
     // Anything enqueued before the waker existed would not have woken us.
     if ev_wrapper.drain_queues(
       &mut readers_to_remove,
@@ -314,7 +316,9 @@ impl DPEventLoop {
       } else {
         Duration::from_millis(2)
       };
-      let poll_timeout = timeout_until(ev_wrapper.shared_timer.borrow().next_deadline(), idle_cap);
+      let next_deadline = ev_wrapper.shared_timer.borrow().next_deadline();
+      deadline_alarm.arm(next_deadline);
+      let poll_timeout = timeout_until(next_deadline, idle_cap);
       match ev_wrapper.poll.poll(&mut events, Some(poll_timeout)) {
         Ok(_) => {}
         Err(e) => {
@@ -359,6 +363,7 @@ impl DPEventLoop {
               LOOP_WAKE_TOKEN => {
                 // Queues are drained below, once, for this whole iteration.
               }
+              DPEV_DEADLINE_ALARM_TOKEN => deadline_alarm.rang(),
               fixed_unknown => {
                 if let Some(sid) = sender_writable_socket_id(fixed_unknown) {
                   ev_wrapper.on_socket_writable(sid);

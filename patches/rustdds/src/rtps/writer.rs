@@ -1414,26 +1414,8 @@ impl Writer {
           // everything means the reader does not know what we have, typically a
           // preemptive ACKNACK from a reader that matched us after our HEARTBEAT.
           // Answer now instead of at the next heartbeat period.
-          if an.reader_sn_state.iter().next().is_none() && reader_proxy.all_acked_before <= last_seq
-          {
-            let hb_message = MessageBuilder::new()
-              .ts_msg(self.endianness, Some(Timestamp::now()))
-              .heartbeat_msg(
-                self.entity_id(),
-                self.send_buffer.first_change_sequence_number(),
-                last_seq,
-                self.next_heartbeat_count(),
-                self.endianness,
-                reader_guid.entity_id,
-                false, // final_flag: request ACKNACK
-                false, // liveliness_flag
-              )
-              .add_header_and_build(self.my_guid.prefix);
-            self.send_control_to_readers(
-              DeliveryMode::Unicast,
-              hb_message,
-              &mut std::iter::once(reader_proxy),
-            );
+          if an.reader_sn_state.iter().next().is_none() {
+            self.send_heartbeat_to(reader_guid);
           }
         }
       } // AckNack
