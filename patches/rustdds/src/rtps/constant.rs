@@ -126,7 +126,7 @@ pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 2 * PACING_BURST_BYTES;
 // most this many bytes at once (well under a stock Linux socket receive buffer,
 // 208 KiB), then this rate.
 pub const PACING_BURST_BYTES: usize = 128 * 1024;
-pub const PACING_BYTES_PER_SECOND: f64 = 160e6;
+pub const PACING_BYTES_PER_SECOND: f64 = 250e6;
 
 /// Convert an interface MTU into the RTPS-message (UDP payload) budget usable
 /// for submessage/fragment packing: `mtu - DATAGRAM_HEADER_OVERHEAD`, floored

@@ -135,7 +135,7 @@ pub(crate) enum TimedEvent {
 struct Pacer {
   tokens: f64,
   last: std::time::Instant,
-  /// Bytes per second: `PACING_BYTES_PER_SECOND`, but in tests.
+  /// Bytes per second: `pacing_rate()`, but in tests.
   rate: f64,
 }
 
@@ -167,8 +167,26 @@ thread_local! {
   static PACER: std::cell::RefCell<Pacer> = std::cell::RefCell::new(Pacer {
     tokens: PACING_BURST_BYTES as f64,
     last: std::time::Instant::now(),
-    rate: PACING_BYTES_PER_SECOND,
+    rate: pacing_rate(),
   });
+}
+
+/// The pacer's rate: `PACING_BYTES_PER_SECOND`, or `RUSTDDS_PACING_BYTES_PER_SECOND` where
+/// that is a positive number of bytes per second. A link slower than the loopback (1 GbE
+/// carries 125 MB/s) wants less, and a benchmark compares rates.
+fn pacing_rate() -> f64 {
+  const VAR: &str = "RUSTDDS_PACING_BYTES_PER_SECOND";
+  static RATE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+  *RATE.get_or_init(|| match std::env::var(VAR) {
+    Err(_) => PACING_BYTES_PER_SECOND,
+    Ok(text) => match text.trim().parse::<f64>() {
+      Ok(rate) if rate.is_finite() && rate > 0.0 => rate,
+      _ => {
+        warn!("{VAR}={text:?} is not a positive number of bytes per second: pacing at {PACING_BYTES_PER_SECOND}");
+        PACING_BYTES_PER_SECOND
+      }
+    },
+  })
 }
 
 // This is used to construct an actual Writer.
