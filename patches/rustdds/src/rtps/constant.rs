@@ -122,11 +122,17 @@ pub const FRAGMENT_SIZE: usize = 1344;
 // pacer's rate rather than with this budget per repair interval (10 ms by default).
 pub const REPAIR_FRAG_BYTES_PER_ROUND: usize = 2 * PACING_BURST_BYTES;
 
-// Pacing of the first transmission of fragmented samples, per participant: at
-// most this many bytes at once (well under a stock Linux socket receive buffer,
-// 208 KiB), then this rate.
+// Pacing of fragmented samples, per participant (rtps/pacer.rs): at most this many
+// bytes at once (well under a stock Linux socket receive buffer, 208 KiB), then a
+// rate from this floor up to PACING_MAX_OVER_FLOOR times it.
 pub const PACING_BURST_BYTES: usize = 128 * 1024;
 pub const PACING_BYTES_PER_SECOND: f64 = 250e6;
+pub const PACING_MAX_OVER_FLOOR: f64 = 4.0;
+// Bytes per second the rate grows by for each second a writer with its next sample
+// written is held back: from the floor to 314 MB/s (1024x1024 images at 100 Hz) in
+// 16 ms held back, about an image behind. At a quarter of this, the ramp put ours
+// so far behind that a stock Fast DDS reader lost 17-95 of 500 images, not 10-19.
+pub const PACING_GROWTH: f64 = 4e9;
 
 /// Convert an interface MTU into the RTPS-message (UDP payload) budget usable
 /// for submessage/fragment packing: `mtu - DATAGRAM_HEADER_OVERHEAD`, floored

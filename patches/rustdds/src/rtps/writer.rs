@@ -31,10 +31,11 @@ use crate::{
       DEFAULT_WRITER_MAX_SAMPLES, FALLBACK_MAX_AGGREGATED_DATAGRAM_SIZE, FRAGMENT_SIZE,
       HEARTBEAT_PERIOD_FAST, HEARTBEAT_PERIOD_SLOW, HEARTBEAT_SUBMESSAGE_SERIALIZED_SIZE,
       NACK_RESPONSE_DELAY, NACK_SUPPRESSION_DURATION, REPAIR_BATCH_MAX_BYTES,
-      PACING_BURST_BYTES, PACING_BYTES_PER_SECOND, REPAIR_FRAG_BYTES_PER_ROUND,
+      REPAIR_FRAG_BYTES_PER_ROUND,
       REPAIR_INTERVAL_DEFAULT, REPAIR_INTERVAL_MAX, REPAIR_INTERVAL_MIN,
     },
     outbound::{SocketId, TrafficClass},
+    pacer::PACER,
     rtps_reader_proxy::RtpsReaderProxy,
     timed_event::DpTimerEvent,
     transmit::{DefaultRouteSelector, InterfaceObservations, RouteKey},
@@ -125,68 +126,6 @@ pub(crate) enum TimedEvent {
   SendRepairFrags { to_reader: GUID },
   /// Resume a push that the pacer held back.
   ResumePush,
-}
-
-/// Paces the first transmission of fragmented samples: a token bucket of
-/// `PACING_BURST_BYTES`, refilled at `PACING_BYTES_PER_SECOND`. Without it a
-/// large sample leaves in one burst of datagrams, and a reader on a stock
-/// socket receive buffer (Linux: 208 KiB) loses most of it and must have it
-/// repaired, while the writer's history moves on.
-struct Pacer {
-  tokens: f64,
-  last: std::time::Instant,
-  /// Bytes per second: `pacing_rate()`, but in tests.
-  rate: f64,
-}
-
-impl Pacer {
-  /// None when `bytes` may go now, else how long until they may.
-  fn take(&mut self, bytes: usize) -> Option<std::time::Duration> {
-    let capacity = PACING_BURST_BYTES as f64;
-    let now = std::time::Instant::now();
-    self.tokens = (self.tokens
-      + now.duration_since(self.last).as_secs_f64() * self.rate)
-      .min(capacity);
-    self.last = now;
-    // A datagram larger than the bucket goes once the bucket is full.
-    let needed = (bytes as f64).min(capacity);
-    if self.tokens >= needed {
-      self.tokens -= bytes as f64;
-      None
-    } else {
-      Some(std::time::Duration::from_secs_f64(
-        (needed - self.tokens) / self.rate,
-      ))
-    }
-  }
-}
-
-thread_local! {
-  // Every writer of a participant runs on its event-loop thread, so this paces
-  // the participant's writers together.
-  static PACER: std::cell::RefCell<Pacer> = std::cell::RefCell::new(Pacer {
-    tokens: PACING_BURST_BYTES as f64,
-    last: std::time::Instant::now(),
-    rate: pacing_rate(),
-  });
-}
-
-/// The pacer's rate: `PACING_BYTES_PER_SECOND`, or `RUSTDDS_PACING_BYTES_PER_SECOND` where
-/// that is a positive number of bytes per second. A link slower than the loopback (1 GbE
-/// carries 125 MB/s) wants less, and a benchmark compares rates.
-fn pacing_rate() -> f64 {
-  const VAR: &str = "RUSTDDS_PACING_BYTES_PER_SECOND";
-  static RATE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
-  *RATE.get_or_init(|| match std::env::var(VAR) {
-    Err(_) => PACING_BYTES_PER_SECOND,
-    Ok(text) => match text.trim().parse::<f64>() {
-      Ok(rate) if rate.is_finite() && rate > 0.0 => rate,
-      _ => {
-        warn!("{VAR}={text:?} is not a positive number of bytes per second: pacing at {PACING_BYTES_PER_SECOND}");
-        PACING_BYTES_PER_SECOND
-      }
-    },
-  })
 }
 
 // This is used to construct an actual Writer.
@@ -998,6 +937,9 @@ impl Writer {
           }
           SendProgress::Paced { cursor, wait } => {
             self.sample_cursor = cursor;
+            if self.send_buffer.last_change_sequence_number() > sequence_number {
+              PACER.with(|p| p.borrow_mut().held_back_behind(wait));
+            }
             if !self.push_resume_scheduled {
               self.push_resume_scheduled = true;
               self.schedule_timed_event(wait, TimedEvent::ResumePush);
@@ -2780,27 +2722,6 @@ mod tests {
 
   use super::frags_per_datafrag;
 
-  // The pacer lets a full bucket go at once, then holds the next datagram back
-  // for as long as the rate takes to earn it.
-  #[test]
-  fn pacer_lets_a_burst_go_then_holds_to_the_rate() {
-    use super::{Pacer, PACING_BURST_BYTES, PACING_BYTES_PER_SECOND};
-    let mut pacer = Pacer {
-      tokens: PACING_BURST_BYTES as f64,
-      last: std::time::Instant::now(),
-      rate: PACING_BYTES_PER_SECOND,
-    };
-    let datagram = 64 * 1024;
-    let mut sent = 0;
-    while pacer.take(datagram).is_none() {
-      sent += datagram;
-    }
-    assert_eq!(sent, PACING_BURST_BYTES);
-    let wait = pacer.take(datagram).expect("the bucket is empty");
-    let earn = datagram as f64 / PACING_BYTES_PER_SECOND;
-    assert!(wait.as_secs_f64() <= earn && wait.as_secs_f64() > earn * 0.5, "{wait:?}");
-  }
-
   // At a 1500-byte-MTU budget, a two-fragment "1 KB" sample (its serialized form
   // is slightly over the 1024-byte fragment size) packs BOTH fragments into one
   // DATAFRAG submessage, so it goes out in a single datagram instead of two.
@@ -2949,7 +2870,7 @@ mod tests {
         submessages::{AckNack, NackFrag},
       },
       polling::new_shared_timer,
-      rtps::writer_send_buffer::Admission,
+      rtps::{constant::PACING_BURST_BYTES, pacer::Pacer, writer_send_buffer::Admission},
       structure::{
         guid::EntityKind,
         sequence_number::{FragmentNumberSet, SequenceNumberSet},
@@ -3299,11 +3220,7 @@ mod tests {
       // its way past the bucket as it goes, and a held datagram waits 1.5 ms at most.
       let full_bucket = || {
         PACER.with(|p| {
-          *p.borrow_mut() = Pacer {
-            tokens: PACING_BURST_BYTES as f64,
-            last: Instant::now(),
-            rate: 1e6,
-          }
+          *p.borrow_mut() = Pacer::new(1e6);
         })
       };
       let mut f = Fixture::user(1, 3_000_000, None);
