@@ -131,7 +131,7 @@ pub const PACING_MAX_OVER_FLOOR: f64 = 4.0;
 // Bytes per second the rate grows by for each second a writer with its next sample
 // written is held back: from the floor to 314 MB/s (1024x1024 images at 100 Hz) in
 // 16 ms held back, about an image behind. At a quarter of this, the ramp put ours
-// so far behind that a stock Fast DDS reader lost 17-95 of 500 images, not 10-19.
+// so far behind that a stock Fast DDS reader lost 17-95 of 500 images, not 0-19.
 pub const PACING_GROWTH: f64 = 4e9;
 
 /// Convert an interface MTU into the RTPS-message (UDP payload) budget usable
