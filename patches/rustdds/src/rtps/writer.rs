@@ -937,6 +937,7 @@ impl Writer {
           }
           SendProgress::Paced { cursor, wait } => {
             self.sample_cursor = cursor;
+            // The next sample is waiting: the load is more than the pacer's rate.
             if self.send_buffer.last_change_sequence_number() > sequence_number {
               PACER.with(|p| p.borrow_mut().held_back_behind(wait));
             }
@@ -3264,6 +3265,25 @@ mod tests {
       }
       assert_eq!(left(&f), 0);
       assert!(!f.reader_proxy().repair_frags_requested());
+    }
+
+    // A push the pacer holds back while the writer's next sample is already
+    // written makes the participant's pacer faster; the last sample does not.
+    #[test]
+    fn a_writer_behind_its_load_makes_the_pacer_faster() {
+      let rate_after_first_push = |samples: i64| {
+        let mut f = Fixture::user(samples, 1_000_000, None);
+        f.writer.last_sent = SequenceNumber::new(0);
+        PACER.with(|p| *p.borrow_mut() = Pacer::new(1e6));
+        f.writer.process_pending();
+        assert!(
+          f.writer.push_resume_scheduled,
+          "the pacer did not hold the push back"
+        );
+        PACER.with(|p| p.borrow().rate())
+      };
+      assert!(rate_after_first_push(2) > 1e6);
+      assert_eq!(rate_after_first_push(1), 1e6);
     }
   }
 }
