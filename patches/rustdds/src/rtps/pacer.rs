@@ -6,7 +6,7 @@
 //! for a fast reader's load or too bursty for a slow reader: at 400 MB/s a stock
 //! Fast DDS reader takes 1024x1024 images at 100 Hz (314 MB/s), but the Python
 //! Cyclone reader's 30 Hz stream of them arrives later. So the rate starts at the
-//! floor and follows the load.
+//! floor and grows only when the load needs it.
 
 use std::time::{Duration, Instant};
 
